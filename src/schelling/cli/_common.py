@@ -1,0 +1,122 @@
+"""What every command shares: parser groups, output (summary or JSON), errors."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..errors import SchellingError
+
+
+class _ArgumentParser(argparse.ArgumentParser):
+    """argparse with one-line errors and exit status 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        sys.stderr.write(f"{self.prog}: error: {message}\n")
+        sys.exit(2)
+
+
+@dataclass
+class Parsers:
+    """The parser tree; command modules add to it.
+
+    ``top`` is the ``schelling`` parser. :meth:`group` returns (creating on first
+    use) the sub-command parser set of a group such as ``simulate``, ``animate``,
+    ``ring`` or ``sweep``, so that several modules can add to one group.
+    """
+
+    top: argparse.ArgumentParser
+    commands: Any
+    groups: dict[str, Any] = field(default_factory=dict)
+
+    @classmethod
+    def new(cls) -> Parsers:
+        from .. import __version__
+
+        top = _ArgumentParser(
+            prog="schelling",
+            description="Schelling-type models of segregation: simulation and mean-field theory "
+            "(Rogers & McKane, PRE 85, 041136, 2012).",
+        )
+        top.add_argument("--version", action="version", version=f"schelling {__version__}")
+        commands = top.add_subparsers(title="commands", metavar="COMMAND",
+                                      parser_class=_ArgumentParser)
+        return cls(top=top, commands=commands)
+
+    def command(self, name: str, help: str, handler: Callable[[argparse.Namespace], Any],
+                group: str | None = None) -> argparse.ArgumentParser:
+        """Add a command ``schelling [group] name`` whose ``handler(args)`` does the work.
+
+        The handler returns ``(summary_text, json_object)``; the ``--json`` flag
+        is added here and chooses which of the two is printed.
+        """
+        sub = self.group(group) if group else self.commands
+        parser = sub.add_parser(name, help=help, description=help)
+        parser.add_argument("--json", action="store_true",
+                            help="print exactly one JSON object on stdout instead of a summary")
+        parser.set_defaults(handler=handler)
+        return parser
+
+    def group(self, name: str, help: str | None = None) -> Any:
+        if name not in self.groups:
+            parser = self.commands.add_parser(name, help=help or f"{name} commands")
+            self.groups[name] = parser.add_subparsers(title=f"{name} commands",
+                                                      metavar="COMMAND",
+                                                      parser_class=_ArgumentParser)
+        return self.groups[name]
+
+
+def to_jsonable(value: Any) -> Any:
+    """Convert numpy scalars and arrays, tuples and non-finite floats for JSON."""
+    if isinstance(value, dict):
+        return {str(k): to_jsonable(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [to_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return to_jsonable(value.tolist())
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def run_command(args: argparse.Namespace) -> int:
+    """Run a parsed command: print its result, turn user errors into exit status 2."""
+    try:
+        summary, payload = args.handler(args)
+    except SchellingError as err:
+        sys.stderr.write(f"schelling: error: {err}\n")
+        return 2
+    except KeyboardInterrupt:
+        sys.stderr.write("schelling: interrupted\n")
+        return 130
+    if getattr(args, "json", False):
+        sys.stdout.write(json.dumps(to_jsonable(payload)) + "\n")
+    else:
+        sys.stdout.write(summary.rstrip("\n") + "\n")
+    return 0
+
+
+def positive_float(text: str) -> float:
+    value = float(text)
+    if not value > 0 or not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be a positive number; got {text}")
+    return value
+
+
+def positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a positive integer; got {text}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer; got {text}")
+    return value
