@@ -19,13 +19,23 @@ from ._common import Parsers, run_command
 #: Modules that add commands; each defines ``register(parsers: Parsers)``.
 COMMAND_MODULES = [
     "schelling.cli.meanfield_commands",
+    "schelling.cli.wellmixed_sim_commands",
+    "schelling.cli.lattice_commands",
+    "schelling.cli.ring_commands",
+    "schelling.cli.sweep_commands",
 ]
 
 
 def build_parser() -> Parsers:
     parsers = Parsers.new()
     for name in COMMAND_MODULES:
-        importlib.import_module(name).register(parsers)
+        try:
+            module = importlib.import_module(name)
+        except ModuleNotFoundError as err:  # TEMPORARY while the modules are being written
+            if err.name == name:
+                continue
+            raise
+        module.register(parsers)
     return parsers
 
 
