@@ -1,0 +1,194 @@
+"""Model B of Rogers & McKane (2012), section III: a ring of large patches.
+
+``N`` patches on a ring (a 1-D torus), ``K`` residences each. Agents move only to
+the two neighbouring patches, and the hard threshold of Model A is smoothed to
+``Theta_kappa(x) = (1 + tanh(2x/kappa))/2``.
+
+One step (SPEC.md, "Model B"): draw a residence uniformly from all ``N*K``; if it
+holds an agent in patch ``i``, pick one of the two neighbours ``j`` of ``i`` with
+probability 1/2 each and a residence in ``j`` uniformly; if that is vacant an A
+agent moves with probability ``Theta_kappa(tau - b_j/K)``, a B agent with
+``Theta_kappa(tau - a_j/K)``. **The destination's counts decide.** One unit of
+time is ``N*K`` steps. In the limit ``K -> infinity`` the densities
+``alpha = a/K``, ``beta = b/K``, ``gamma = v/K`` obey the paper's eq. (4) with the
+neighbour-average Laplacian ``Delta u_i = (u_{i+1} + u_{i-1})/2 - u_i``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..errors import SchellingError
+
+if TYPE_CHECKING:
+    import xarray as xr
+
+    from ..seeds import SeedLike
+    from .linear import Linearisation, ModeRates
+    from .meanfield import RingTrajectory
+    from .stochastic import RingEnsemble
+
+
+def check_rho(rho: Any) -> float:
+    """Validate a vacancy density: a number strictly between 0 and 1."""
+    try:
+        value = float(rho)
+    except (TypeError, ValueError):
+        raise SchellingError(f"rho must be a number between 0 and 1; got {rho!r}") from None
+    if not 0.0 < value < 1.0:
+        raise SchellingError(
+            f"rho (the vacancy density) must lie strictly between 0 and 1; got rho={rho}"
+        )
+    return value
+
+
+def _as_float(name: str, value: Any) -> float:
+    if isinstance(value, bool):
+        raise SchellingError(f"{name} must be a number; got {name}={value!r}")
+    try:
+        out = float(value)
+    except (TypeError, ValueError):
+        raise SchellingError(f"{name} must be a number; got {name}={value!r}") from None
+    if not math.isfinite(out):
+        raise SchellingError(f"{name} must be a finite number; got {name}={value!r}")
+    return out
+
+
+@dataclass(frozen=True)
+class Ring:
+    """Model B: ``N`` patches on a ring, threshold ``tau = T/K``, smoothing ``kappa``.
+
+    Validated when made: ``N >= 3`` (with two patches both neighbours would be the
+    same patch), ``0 < tau < 1``, ``kappa > 0``.
+
+    >>> ring = Ring(N=10, tau=0.45, kappa=0.1)
+    >>> round(ring.growth_rates(rho=0.1).max_rate, 12)
+    0.8
+    """
+
+    N: int
+    tau: float
+    kappa: float
+
+    def __post_init__(self) -> None:
+        if isinstance(self.N, bool) or not isinstance(self.N, int | np.integer):
+            raise SchellingError(f"N (the number of patches) must be an integer; got N={self.N!r}")
+        if self.N < 3:
+            raise SchellingError(
+                f"N (the number of patches on the ring) must be at least 3, so that a patch "
+                f"has two distinct neighbours; got N={self.N}"
+            )
+        tau = _as_float("tau", self.tau)
+        if not 0.0 < tau < 1.0:
+            raise SchellingError(
+                f"tau = T/K (the tolerated fraction of the other type) must lie strictly "
+                f"between 0 and 1; got tau={self.tau}"
+            )
+        kappa = _as_float("kappa", self.kappa)
+        if not kappa > 0.0:
+            raise SchellingError(
+                f"kappa (the width of the smoothed threshold) must be positive; "
+                f"got kappa={self.kappa}"
+            )
+        object.__setattr__(self, "N", int(self.N))
+        object.__setattr__(self, "tau", tau)
+        object.__setattr__(self, "kappa", kappa)
+
+    @property
+    def parameters(self) -> dict[str, Any]:
+        return {"N": self.N, "tau": self.tau, "kappa": self.kappa}
+
+    # ---- the smoothed threshold -------------------------------------------------
+    def theta(self, x: Any) -> Any:
+        """``Theta_kappa(x) = (1 + tanh(2x/kappa))/2`` (paper, section III)."""
+        return 0.5 * (1.0 + np.tanh(2.0 * np.asarray(x, dtype=float) / self.kappa))
+
+    def check_K(self, K: Any) -> int:
+        """Validate a patch size ``K`` for this ring: ``T = tau*K`` must hold >= 1 agent."""
+        if isinstance(K, bool):
+            raise SchellingError(f"K (residences per patch) must be an integer; got K={K!r}")
+        if isinstance(K, float) and K.is_integer():
+            K = int(K)
+        if not isinstance(K, int | np.integer):
+            raise SchellingError(f"K (residences per patch) must be an integer; got K={K!r}")
+        K = int(K)
+        if K < 2:
+            raise SchellingError(f"K (residences per patch) must be at least 2; got K={K}")
+        if self.tau * K < 1.0 or (1.0 - self.tau) * K < 1.0:
+            need = math.ceil(1.0 / min(self.tau, 1.0 - self.tau))
+            raise SchellingError(
+                f"K={K} is too small for tau={self.tau}: the threshold T = tau*K = "
+                f"{self.tau * K:g} must lie between 1 and K-1; use K >= {need}"
+            )
+        return K
+
+    # ---- states -------------------------------------------------------------------
+    def homogeneous_state(self, rho: float) -> tuple[np.ndarray, np.ndarray]:
+        """alpha_i = beta_i = (1 - rho)/2 for all i: the homogeneous fixed point of eq. (4)."""
+        from .meanfield import homogeneous_state
+
+        return homogeneous_state(self, rho)
+
+    def alternating_state(self, rho: float, epsilon: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
+        """The paper's alternating perturbation: alpha_i = s + eps(-1)^i, beta_i = s - eps(-1)^i."""
+        from .meanfield import alternating_state
+
+        return alternating_state(self, rho, epsilon)
+
+    def random_city(self, K: int, rho: float, seed: SeedLike = None
+                    ) -> tuple[np.ndarray, np.ndarray]:
+        """Counts (a, b) of a random city (multivariate hypergeometric over patches)."""
+        from ..seeds import replicate_rng, resolve_seed
+        from .stochastic import random_city
+
+        return random_city(self, K, rho, replicate_rng(resolve_seed(seed), 0))
+
+    # ---- mean field (eq. 4) ----------------------------------------------------------
+    def rhs(self, alpha: np.ndarray, beta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The right-hand side of eq. (4)."""
+        from .meanfield import rhs
+
+        return rhs(self, alpha, beta)
+
+    def mean_field(self, alpha0: Any, beta0: Any, t_max: float, **kwargs: Any) -> RingTrajectory:
+        """Integrate eq. (4); see :func:`schelling.ring.meanfield.integrate`."""
+        from .meanfield import integrate
+
+        return integrate(self, alpha0, beta0, t_max, **kwargs)
+
+    # ---- linear theory (eq. 5) ---------------------------------------------------------
+    def linearisation(self, rho: float) -> Linearisation:
+        """Eq. (5) generalised: the diffusion coefficients of gamma and zeta (any rho)."""
+        from .linear import linearisation
+
+        return linearisation(rho, self.tau, self.kappa)
+
+    def growth_rates(self, rho: float) -> ModeRates:
+        """The growth rate of every Fourier mode of zeta and of the vacancies."""
+        from .linear import growth_rates
+
+        return growth_rates(self, rho)
+
+    def linear_prediction(self, alpha0: Any, beta0: Any, t: Any) -> np.ndarray:
+        """<|zeta|>(t) of the linearised dynamics from the given initial densities."""
+        from .linear import linear_prediction
+
+        return linear_prediction(self, alpha0, beta0, t).zeta_abs_mean
+
+    def stability_diagram(self, **kwargs: Any) -> xr.Dataset:
+        """The largest growth rate over (rho, tau) at this ring's kappa (and N)."""
+        from .linear import stability_diagram
+
+        return stability_diagram(self.kappa, N=self.N, **kwargs)
+
+    # ---- stochastic simulation ------------------------------------------------------------
+    def simulate(self, K: int, rho: float | None = None, t_max: float = 16.0,
+                 replicates: int = 1, seed: SeedLike = None, **kwargs: Any) -> RingEnsemble:
+        """Exact rejection-free simulation; see :func:`schelling.ring.stochastic.simulate`."""
+        from .stochastic import simulate
+
+        return simulate(self, K, rho, t_max, replicates, seed, **kwargs)
