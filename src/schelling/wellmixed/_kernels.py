@@ -1,0 +1,329 @@
+"""numba kernels of the two exact engines of Model A (private: see ``stochastic.py``).
+
+Both kernels are fed pre-drawn random numbers, so that the slow pure-Python
+versions in :mod:`schelling.wellmixed.reference` can be fed the very same numbers
+and must give the same trajectory, number for number.
+
+Microscopic engine (:func:`micro_advance`)
+    One step (SPEC, Model A) consumes exactly one 64-bit word ``w``: its low and
+    high 32-bit halves give the two residences by Lemire's multiply-shift,
+    ``r = (u * NK) >> 32``. The pair is redrawn from the next word (and the step is
+    not counted) when either low product ``(u * NK) mod 2**32`` falls below
+    ``(2**32 - NK) mod NK``: on the remaining product set both residences are
+    exactly uniform and independent. A step therefore never straddles two words,
+    and the stream consumed does not depend on how it was cut into chunks.
+
+Rejection-free engine (:func:`rejection_free_advance`)
+    Works on ``counts[s]``, the number of patches in state s. The probability that
+    one step moves an A agent from a patch in state s to a *different* patch in
+    state s' is ``n_s (n_s' - delta_ss') a_s v_s' [b_s' < T] / (NK)^2``, whose sum is
+    ``P_A / (NK)^2`` with ``P_A = n_A W_A - D_A``, ``W_A = sum n_s v_s [b_s < T]`` (the
+    acceptable vacancies) and ``D_A = sum n_s a_s v_s [b_s < T]`` (the pairs inside one
+    patch, whose moves change nothing); likewise for B. One effective move consumes:
+    one uniform ``U`` for the number of steps ``G = 1 + floor(log(1 - U) / log(1 - p))``
+    (geometric, ``p = (P_A + P_B)/(NK)^2``); if the move falls within the run, one
+    uniform for its type (A iff ``floor(U P) < P_A``), then rounds of two uniforms:
+    the origin state ``s`` with weight ``n_s a_s`` and the destination state ``s'`` with
+    weight ``n_s' v_s' [b_s' < T]``; when ``s' = s`` one more uniform, and the round is
+    redrawn with probability ``1/n_s`` (origin and destination in the same patch).
+    A uniform ``U`` picks the first state whose cumulative weight exceeds
+    ``floor(U total)``, the states taken in the order (a, b) for A origins and B
+    destinations, (b, a) for B origins and A destinations (the kernel skips whole
+    levels of a, or of b, with their maintained sums; the reference scans flat).
+    The accepted pair then has exactly the weight above. A move whose numbers run
+    past the end of the buffer is abandoned unapplied and restarted from its first
+    number after the caller refills the buffer, so again chunking is invisible.
+
+Both kernels record ``counts`` into ``rec_counts[k]`` for every record step
+``rec_steps[k]`` (the state after that many steps), and note the first step after
+which ``sum_s counts[s] w_s < threshold * N`` (the unjamming step).
+
+``ctl`` (int64) holds the kernel's scalar state between calls:
+``[step, k (next record), unjam_step (-1: not yet), moves (changes of counts),
+accepted (micro: accepted attempts incl. moves inside one patch), pos (rejection-free:
+next unused number), status]``; ``xsum`` (float64, length 1) holds
+``sum_s counts[s] w_s``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+# indices into ctl
+STEP, REC, UNJAM, MOVES, ACCEPTED, POS, STATUS = range(7)
+N_CTL = 7
+# statuses of the rejection-free kernel
+DONE, NEED_NUMBERS, PAUSED = 0, 1, 2
+
+_MASK32 = np.uint64(0xFFFFFFFF)
+_SHIFT32 = np.uint64(32)
+
+
+@njit(cache=True)
+def _record(counts, rec_steps, rec_counts, k, step):
+    """Record ``counts`` for every record point with rec_steps[k] <= step; return new k."""
+    n_rec = rec_steps.shape[0]
+    n_states = counts.shape[0]
+    while k < n_rec and rec_steps[k] <= step:
+        for s in range(n_states):
+            rec_counts[k, s] = counts[s]
+        k += 1
+    return k
+
+
+@njit(cache=True)
+def micro_advance(words, occ, ps, counts, accepts, leave, arrive, weights, K, thresholdN,
+                  rec_steps, rec_counts, ctl, xsum):
+    """Advance the microscopic engine through the words of ``words`` (uint64).
+
+    ``occ[r]`` is 0 (vacant), 1 (A) or 2 (B) for residence r, which lies in patch
+    r // K; ``ps[p]`` is the state of patch p. For an agent of type c (1 or 2),
+    ``accepts[c - 1, s]`` says whether it may enter a patch in state s (fewer than
+    T agents of the other type), ``leave[c - 1, s]`` and ``arrive[c - 1, s]`` are the
+    states after it leaves or enters one. Stops when the words are used up or the
+    last record step has been recorded (then ctl[STATUS] = DONE).
+    """
+    NK = np.uint64(occ.shape[0])
+    lim = (np.uint64(4294967296) - NK) % NK  # Lemire's rejection threshold
+    K = np.int64(K)
+    step = ctl[STEP]
+    k = ctl[REC]
+    unjam = ctl[UNJAM]
+    moves = ctl[MOVES]
+    accepted = ctl[ACCEPTED]
+    x = xsum[0]
+    n_rec = rec_steps.shape[0]
+    S_end = rec_steps[n_rec - 1]
+    k = _record(counts, rec_steps, rec_counts, k, step)
+    next_rec = rec_steps[k] if k < n_rec else S_end + 1
+    status = NEED_NUMBERS
+    i = 0
+    n_words = words.shape[0]
+    if step >= S_end:
+        status = DONE
+        n_words = 0
+    while i < n_words:
+        w = words[i]
+        i += 1
+        m1 = (w & _MASK32) * NK
+        m2 = (w >> _SHIFT32) * NK
+        if (m1 & _MASK32) < lim or (m2 & _MASK32) < lim:
+            continue  # redraw the pair (exact uniformity)
+        r1 = np.int64(m1 >> _SHIFT32)
+        r2 = np.int64(m2 >> _SHIFT32)
+        step += 1
+        c = occ[r1]
+        if c != 0 and occ[r2] == 0:
+            p2 = r2 // K
+            s2 = ps[p2]
+            if accepts[c - 1, s2]:
+                accepted += 1
+                occ[r2] = c
+                occ[r1] = 0
+                p1 = r1 // K
+                if p1 != p2:
+                    s1 = ps[p1]
+                    t1 = leave[c - 1, s1]
+                    t2 = arrive[c - 1, s2]
+                    ps[p1] = t1
+                    ps[p2] = t2
+                    counts[s1] -= 1
+                    counts[t1] += 1
+                    counts[s2] -= 1
+                    counts[t2] += 1
+                    moves += 1
+                    x += weights[t1] - weights[s1] + weights[t2] - weights[s2]
+                    if unjam < 0 and x < thresholdN:
+                        unjam = step
+        if step == next_rec:
+            k = _record(counts, rec_steps, rec_counts, k, step)
+            x = 0.0  # recompute exactly: no drift of the running sum
+            for s in range(counts.shape[0]):
+                x += counts[s] * weights[s]
+            if step >= S_end:
+                status = DONE
+                break
+            next_rec = rec_steps[k]
+    ctl[STEP] = step
+    ctl[REC] = k
+    ctl[UNJAM] = unjam
+    ctl[MOVES] = moves
+    ctl[ACCEPTED] = accepted
+    ctl[STATUS] = status
+    xsum[0] = x
+
+
+@njit(cache=True, error_model="numpy")
+def _pick(kind, total, u, counts, factor, members, n_members, level_sum):
+    """The state chosen by ``u`` among weights ``counts[s] * factor[kind, s]``.
+
+    The states are taken in the order of their levels ``L`` and, within a level,
+    in the order ``members[kind, L, :]``; the chosen state is the first whose
+    cumulative weight exceeds ``floor(u * total)``. ``level_sum[kind, L]`` (the
+    weight of level L) lets whole levels be skipped: the same state as a flat scan
+    in that order, in about sqrt(n_states) operations.
+    """
+    r = np.int64(u * total)
+    if r >= total:  # u < 1, so only by rounding
+        r = total - 1
+    cum = np.int64(0)
+    n_levels = level_sum.shape[1]
+    for L in range(n_levels):
+        lw = level_sum[kind, L]
+        if cum + lw > r:
+            for j in range(n_members[kind, L]):
+                m = members[kind, L, j]
+                cum += counts[m] * factor[kind, m]
+                if cum > r:
+                    return m
+        cum += lw
+    return -1  # unreachable when total is the sum of the weights
+
+
+@njit(cache=True)
+def _change(s, delta, counts, factor, level_of, level_sum, av_okA, bv_okB, tot):
+    """counts[s] += delta, keeping the level sums, D_A, D_B, W_A, W_B (tot[0:4]) in step."""
+    counts[s] += delta
+    fa = factor[1, s]
+    fb = factor[3, s]
+    level_sum[0, level_of[0, s]] += delta * factor[0, s]
+    level_sum[1, level_of[1, s]] += delta * fa
+    level_sum[2, level_of[2, s]] += delta * factor[2, s]
+    level_sum[3, level_of[3, s]] += delta * fb
+    tot[0] += delta * av_okA[s]
+    tot[1] += delta * bv_okB[s]
+    tot[2] += delta * fa
+    tot[3] += delta * fb
+
+
+@njit(cache=True, error_model="numpy")
+def rejection_free_advance(u, counts, factor, level_of, members, n_members, av_okA, bv_okB,
+                           minusA, minusB, plusA, plusB, weights, NK, thresholdN,
+                           rec_steps, rec_counts, ctl, xsum, max_moves):
+    """Advance the rejection-free engine with the uniforms ``u[ctl[POS]:]``.
+
+    Four weightings of the states, ``kind`` 0: A origins ``n_s a_s``; 1: A destinations
+    ``n_s v_s [b_s < T]``; 2: B origins ``n_s b_s``; 3: B destinations
+    ``n_s v_s [a_s < T]``: ``factor[kind, s]`` is the weight per patch, states are
+    grouped in levels ``level_of[kind, s]`` (a for kinds 0 and 3, b for 1 and 2)
+    listed in ``members[kind, L, :n_members[kind, L]]`` (the other count ascending).
+    ``av_okA[s] = a_s v_s [b_s < T]`` (B alike); ``minusA[s]`` is the state after an A
+    leaves, ``plusA[s]`` after an A arrives. Returns with ctl[STATUS] = DONE (last
+    record step recorded), NEED_NUMBERS (refill ``u`` from ctl[POS] on) or PAUSED
+    (after ``max_moves`` moves, to report progress).
+    """
+    n_states = counts.shape[0]
+    n_levels = members.shape[1]
+    step = ctl[STEP]
+    k = ctl[REC]
+    unjam = ctl[UNJAM]
+    moves = ctl[MOVES]
+    pos = ctl[POS]
+    x = 0.0
+    level_sum = np.zeros((4, n_levels), dtype=np.int64)
+    tot = np.zeros(4, dtype=np.int64)
+    for s in range(n_states):
+        x += counts[s] * weights[s]
+        for kind in range(4):
+            level_sum[kind, level_of[kind, s]] += counts[s] * factor[kind, s]
+        tot[0] += counts[s] * av_okA[s]
+        tot[1] += counts[s] * bv_okB[s]
+        tot[2] += counts[s] * factor[1, s]
+        tot[3] += counts[s] * factor[3, s]
+    n_A = level_sum[0].sum()
+    n_B = level_sum[2].sum()
+    n_rec = rec_steps.shape[0]
+    S_end = rec_steps[n_rec - 1]
+    NK2 = float(NK) * float(NK)
+    n_u = u.shape[0]
+    status = DONE
+    done_moves = 0
+    k = _record(counts, rec_steps, rec_counts, k, step)
+    while True:
+        if step >= S_end:
+            status = DONE
+            break
+        if done_moves >= max_moves:
+            status = PAUSED
+            break
+        W_A = tot[2]
+        W_B = tot[3]
+        P_A = n_A * W_A - tot[0]
+        P_B = n_B * W_B - tot[1]
+        P = P_A + P_B
+        if P == 0:  # absorbing: nothing can ever change again
+            step = S_end
+            status = DONE
+            break
+        start = pos
+        if pos >= n_u:
+            status = NEED_NUMBERS
+            break
+        p = P / NK2
+        ratio = np.log(1.0 - u[pos]) / np.log1p(-p)
+        pos += 1
+        if ratio >= float(S_end - step):
+            step = S_end  # the next move falls after the end of the run
+            status = DONE
+            break
+        G = np.int64(ratio) + 1
+        if pos >= n_u:
+            pos = start
+            status = NEED_NUMBERS
+            break
+        # (the guards keep a type with no possible move from being drawn when u * P
+        # rounds up, which floating point allows once P exceeds 2**53)
+        is_A = P_B == 0 or (P_A > 0 and np.int64(u[pos] * P) < P_A)
+        pos += 1
+        o_kind = 0 if is_A else 2
+        d_kind = o_kind + 1
+        o_total = n_A if is_A else n_B
+        d_total = W_A if is_A else W_B
+        short = False
+        while True:  # rounds: origin, destination, and the same-patch correction
+            if pos + 2 > n_u:
+                short = True
+                break
+            s = _pick(o_kind, o_total, u[pos], counts, factor, members, n_members, level_sum)
+            d = _pick(d_kind, d_total, u[pos + 1], counts, factor, members, n_members,
+                      level_sum)
+            pos += 2
+            if d != s:
+                break
+            if pos >= n_u:
+                short = True
+                break
+            reject = u[pos] * counts[s] < 1.0  # probability 1 / n_s: the same patch
+            pos += 1
+            if not reject:
+                break
+        if short:
+            pos = start
+            status = NEED_NUMBERS
+            break
+        # the move happens at step `step + G`: first record the state before it
+        step += G
+        if k < n_rec and rec_steps[k] < step:
+            k = _record(counts, rec_steps, rec_counts, k, step - 1)
+        s_after = minusA[s] if is_A else minusB[s]
+        d_after = plusA[d] if is_A else plusB[d]
+        x += weights[s_after] - weights[s] + weights[d_after] - weights[d]
+        _change(s, -1, counts, factor, level_of, level_sum, av_okA, bv_okB, tot)
+        _change(s_after, 1, counts, factor, level_of, level_sum, av_okA, bv_okB, tot)
+        _change(d, -1, counts, factor, level_of, level_sum, av_okA, bv_okB, tot)
+        _change(d_after, 1, counts, factor, level_of, level_sum, av_okA, bv_okB, tot)
+        moves += 1
+        done_moves += 1
+        if unjam < 0 and x < thresholdN:
+            unjam = step
+    if status == DONE:
+        k = _record(counts, rec_steps, rec_counts, k, S_end)
+    ctl[STEP] = step
+    ctl[REC] = k
+    ctl[UNJAM] = unjam
+    ctl[MOVES] = moves
+    ctl[ACCEPTED] = moves
+    ctl[POS] = pos
+    ctl[STATUS] = status
+    xsum[0] = x

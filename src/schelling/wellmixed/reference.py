@@ -1,0 +1,196 @@
+"""Slow, readable pure-Python versions of the two engines of Model A.
+
+They exist to be read and to check the numba kernels of
+:mod:`schelling.wellmixed._kernels` against: fed the same random numbers (the
+same :class:`numpy.random.Generator`, in the same state), each gives the same
+trajectory as its kernel, number for number. They draw their numbers one at a
+time, exactly in the order the kernels consume them; the module docstring of
+``_kernels`` describes that order. Use them on small cities only.
+
+The process (SPEC, Model A): one step draws two residences uniformly and
+independently from all ``N*K``; if the first holds an agent and the second is
+vacant, the agent moves there iff the destination patch holds strictly fewer than
+``T`` agents of the other type. One unit of time is ``N`` steps.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .model import WellMixed
+from .observables import patch_interface_weights
+
+VACANT, TYPE_A, TYPE_B = 0, 1, 2
+
+
+@dataclass
+class ReferenceRun:
+    """What a reference engine returns (the same things the kernels produce)."""
+
+    counts: np.ndarray  # (n_records, n_states): patches per state at each record step
+    unjam_step: int  # first step after which sum_s n_s w_s < threshold * N; -1 if never
+    moves: int  # moves that changed the counts
+    final_counts: np.ndarray
+
+
+def uniform_residence(rng: np.random.Generator, NK: int) -> tuple[int, int] | None:
+    """Two residences from one 64-bit word (Lemire's method), or None to redraw.
+
+    Each 32-bit half ``u`` gives ``r = (u * NK) // 2**32``; the pair is rejected when
+    ``(u * NK) % 2**32 < (2**32 - NK) % NK`` for either half, which leaves both
+    residences exactly uniform and independent.
+    """
+    word = int(rng.bit_generator.random_raw())
+    limit = (2**32 - NK) % NK
+    halves = (word & 0xFFFFFFFF, word >> 32)
+    products = [u * NK for u in halves]
+    if any(m % 2**32 < limit for m in products):
+        return None
+    return products[0] // 2**32, products[1] // 2**32
+
+
+def micro(model: WellMixed, occupancy: np.ndarray, rec_steps: np.ndarray,
+          rng: np.random.Generator, threshold: float) -> ReferenceRun:
+    """The microscopic rule, step by step, on the residences ``occupancy`` (0, 1 A, 2 B).
+
+    Residence ``r`` lies in patch ``r // K``. Records the counts of patches per state
+    after each number of steps in ``rec_steps`` (sorted; the last one ends the run).
+    """
+    K, T = model.K, model.T
+    occ = [int(c) for c in occupancy]
+    NK = len(occ)
+    N = NK // K
+    w = patch_interface_weights(model)
+
+    def counts_now() -> np.ndarray:
+        counts = np.zeros(model.n_states, dtype=np.int64)
+        for p in range(N):
+            patch = occ[p * K:(p + 1) * K]
+            counts[model.states.index[patch.count(TYPE_A), patch.count(TYPE_B)]] += 1
+        return counts
+
+    def x_sum() -> float:
+        return float(counts_now() @ w)
+
+    records = []
+    unjam = 0 if x_sum() < threshold * N else -1
+    moves = 0
+    step = 0
+    for target in rec_steps:
+        while step < target:
+            pair = uniform_residence(rng, NK)
+            if pair is None:
+                continue
+            first, second = pair
+            step += 1
+            agent = occ[first]
+            if agent == VACANT or occ[second] != VACANT:
+                continue
+            dest = occ[(second // K) * K:(second // K + 1) * K]
+            other = TYPE_B if agent == TYPE_A else TYPE_A
+            if dest.count(other) >= T:
+                continue
+            occ[second], occ[first] = agent, VACANT
+            if first // K != second // K:
+                moves += 1
+                if unjam < 0 and x_sum() < threshold * N:
+                    unjam = step
+        records.append(counts_now())
+    return ReferenceRun(counts=np.array(records), unjam_step=unjam, moves=moves,
+                        final_counts=records[-1])
+
+
+def rejection_free(model: WellMixed, counts: np.ndarray, rec_steps: np.ndarray,
+                   rng: np.random.Generator, threshold: float) -> ReferenceRun:
+    """The rejection-free engine on the counts of patches per state, move by move.
+
+    The probability that one step moves an A agent from a patch in state s to a
+    different patch in state s' is ``n_s (n_s' - [s = s']) a_s v_s' [b_s' < T] / (NK)^2``
+    (B alike, with ``[a_s' < T]``). Between two such moves lie a geometric number of
+    steps that change nothing; the move itself is drawn in proportion to those
+    probabilities.
+    """
+    st = model.states
+    K, T = model.K, model.T
+    n = [int(c) for c in counts]
+    N = sum(n)
+    NK = N * K
+    w = patch_interface_weights(model)
+    n_agents = {TYPE_A: sum(n[s] * int(st.a[s]) for s in range(len(n))),
+                TYPE_B: sum(n[s] * int(st.b[s]) for s in range(len(n)))}
+
+    def agents(kind: int, s: int) -> int:
+        return int(st.a[s] if kind == TYPE_A else st.b[s])
+
+    def open_vacancies(kind: int, s: int) -> int:  # vacancies of s that `kind` accepts
+        other = st.b[s] if kind == TYPE_A else st.a[s]
+        return int(st.v[s]) if other < T else 0
+
+    # the order in which each draw scans the states: by (a, b) for A origins and
+    # B destinations, by (b, a) for B origins and A destinations
+    by_ab = sorted(range(len(n)), key=lambda s: (st.a[s], st.b[s]))
+    by_ba = sorted(range(len(n)), key=lambda s: (st.b[s], st.a[s]))
+
+    def pick(weight, order: list[int], total: int, u: float) -> int:
+        """The first state (in ``order``) whose cumulative weight exceeds floor(u total)."""
+        r = min(int(u * total), total - 1)
+        cumulative = 0
+        for s in order:
+            cumulative += n[s] * weight(s)
+            if cumulative > r:
+                return s
+        raise AssertionError("weights do not add up to total")
+
+    records = []
+    x = float(np.dot(n, w))
+    unjam = 0 if x < threshold * N else -1
+    moves = 0
+    step = 0
+    S_end = int(rec_steps[-1])
+    k = 0
+    while True:
+        W = {kind: sum(n[s] * open_vacancies(kind, s) for s in range(len(n)))
+             for kind in (TYPE_A, TYPE_B)}
+        D = {kind: sum(n[s] * agents(kind, s) * open_vacancies(kind, s) for s in range(len(n)))
+             for kind in (TYPE_A, TYPE_B)}
+        P = {kind: n_agents[kind] * W[kind] - D[kind] for kind in (TYPE_A, TYPE_B)}
+        total = P[TYPE_A] + P[TYPE_B]
+        if total == 0:
+            break  # absorbing
+        p = total / (float(NK) * float(NK))
+        ratio = math.log(1.0 - rng.random()) / math.log1p(-p)
+        if ratio >= S_end - step:
+            break  # the next move would come after the end
+        step += int(ratio) + 1
+        u = rng.random()
+        a_moves = P[TYPE_B] == 0 or (P[TYPE_A] > 0 and int(u * total) < P[TYPE_A])
+        kind = TYPE_A if a_moves else TYPE_B
+        while True:
+            s = pick(lambda q, kind=kind: agents(kind, q),
+                     by_ab if kind == TYPE_A else by_ba, n_agents[kind], rng.random())
+            d = pick(lambda q, kind=kind: open_vacancies(kind, q),
+                     by_ba if kind == TYPE_A else by_ab, W[kind], rng.random())
+            if d != s:
+                break
+            if not rng.random() * n[s] < 1.0:  # with probability 1/n_s: the same patch
+                break
+        while k < len(rec_steps) and rec_steps[k] < step:
+            records.append(np.array(n))
+            k += 1
+        da, db = (1, 0) if kind == TYPE_A else (0, 1)
+        s_after = int(st.index[st.a[s] - da, st.b[s] - db])
+        d_after = int(st.index[st.a[d] + da, st.b[d] + db])
+        for state, change in ((s, -1), (s_after, 1), (d, -1), (d_after, 1)):
+            n[state] += change
+        moves += 1
+        x = float(np.dot(n, w))
+        if unjam < 0 and x < threshold * N:
+            unjam = step
+    while k < len(rec_steps):
+        records.append(np.array(n))
+        k += 1
+    return ReferenceRun(counts=np.array(records), unjam_step=unjam, moves=moves,
+                        final_counts=records[-1])

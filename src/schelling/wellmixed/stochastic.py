@@ -1,0 +1,587 @@
+"""Exact stochastic simulation of Model A (paper section II; SPEC, "Model A").
+
+The process: ``N`` patches of ``K`` residences. One step draws two residences
+uniformly and independently from all ``N*K`` (the same patch, even the same
+residence, may come up twice); if the first holds an agent and the second is
+vacant, the agent moves there iff the destination patch holds strictly fewer than
+``T`` agents of the other type. One unit of time is ``N`` steps; the state at time
+``t`` is the state after ``floor(t N)`` steps.
+
+Two engines simulate this one process exactly:
+
+``engine="micro"``
+    residences and agents, step by step (numba kernel
+    :func:`schelling.wellmixed._kernels.micro_advance`). Its cost is one attempt per
+    step, accepted or not.
+``engine="rejection-free"`` (the default)
+    the counts ``n_s`` of patches per state. The probability that one step moves an
+    A agent from a patch in state s to a *different* patch in state s' is
+    ``n_s (n_s' - delta_ss') a_s v_s' [b_s' < T] / (N K)^2`` (B alike with
+    ``[a_s' < T]``); a move inside one patch changes nothing. The engine draws the
+    number of steps up to the next move that changes the counts (geometric with
+    the total of those probabilities) and then the move in proportion to them.
+    Its cost is per move, so it does not grow with the rejections that dominate
+    near and below the jamming point, and it stops as soon as the city is
+    absorbed (no move possible: jammed for good).
+
+Both give the same law of ``n_s(t)`` at every ``N``, finite-N terms included; the
+kernels are checked against the readable versions in
+:mod:`schelling.wellmixed.reference`, and the engines against each other and
+against the exact law of a tiny city in the tests.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+import xarray as xr
+
+from ..errors import SchellingError
+from ..progress import bar
+from ..results import Ensemble, provenance
+from ..seeds import SeedLike, replicate_rng, resolve_seed
+from . import _kernels
+from .model import WellMixed, check_rho
+from .observables import interface_density, patch_interface_weights
+
+__all__ = [
+    "DEFAULT_JAM_THRESHOLD",
+    "ENGINES",
+    "WellMixedEnsemble",
+    "agents_per_type",
+    "city_from_counts",
+    "counts_of_city",
+    "random_city",
+    "simulate",
+]
+
+Engine = Literal["rejection-free", "micro"]
+ENGINES: tuple[str, ...] = ("rejection-free", "micro")
+
+#: default threshold on x below which a replicate counts as unjammed
+DEFAULT_JAM_THRESHOLD = 0.25
+#: default number of record intervals when neither record_every nor t_eval is given
+DEFAULT_RECORDS = 200
+
+_MICRO_CHUNK = 1 << 16  # 64-bit words per call of the micro kernel (one word per step)
+_RF_CHUNK = 1 << 16  # uniforms per refill of the rejection-free kernel
+_RF_MAX_MOVES = 1 << 18  # moves per call of the rejection-free kernel (progress updates)
+
+
+# ---------------------------------------------------------------------------------
+# the result
+# ---------------------------------------------------------------------------------
+class WellMixedEnsemble(Ensemble):
+    """Replicate runs of Model A: an xarray Dataset with dims (replicate, t, state).
+
+    Variables: ``x`` (replicate, t), the patch-averaged interface density (SPEC);
+    ``final_counts`` (replicate, state), patches per state at ``t_max``;
+    ``unjamming_time`` (replicate), the first time x fell below ``jam_threshold``
+    (NaN if never, exact to one step); ``moves`` (replicate), moves that changed
+    the counts; with ``record_counts=True`` also ``counts`` (replicate, t, state).
+    The state coordinate carries ``a``, ``b``, ``v``. Attributes: the provenance,
+    with ``n_A``, ``n_B``, ``rho_effective`` and ``jam_threshold``.
+    """
+
+    @property
+    def x(self) -> xr.DataArray:
+        return self.data["x"]
+
+    @property
+    def t(self) -> np.ndarray:
+        return self.data["t"].values
+
+    @property
+    def x_mean(self) -> xr.DataArray:
+        """Ensemble mean of x(t)."""
+        return self.x.mean("replicate")
+
+    @property
+    def x_sem(self) -> xr.DataArray:
+        """Standard error of the ensemble mean of x(t) (NaN for one replicate)."""
+        n = self.n_replicates
+        if n < 2:
+            return xr.full_like(self.x_mean, np.nan)
+        return self.x.std("replicate", ddof=1) / math.sqrt(n)
+
+    @property
+    def unjamming_time(self) -> xr.DataArray:
+        """Per replicate, the first time x < jam_threshold (NaN if it never did)."""
+        return self.data["unjamming_time"]
+
+    @property
+    def jam_threshold(self) -> float:
+        return float(self.data.attrs["jam_threshold"])
+
+    @property
+    def jammed_fraction(self) -> xr.DataArray:
+        """At each t, the fraction of replicates whose x has not yet fallen below the
+        threshold (unjamming time > t, or never)."""
+        tu = self.unjamming_time.values[:, None]
+        t = self.t[None, :]
+        still = ~(tu <= t)  # NaN compares False: never unjammed
+        return xr.DataArray(still.mean(axis=0), coords={"t": self.data["t"]}, dims=("t",),
+                            name="jammed_fraction")
+
+    @property
+    def final_counts(self) -> xr.DataArray:
+        return self.data["final_counts"]
+
+    @property
+    def final_F(self) -> xr.DataArray:
+        """Final fractions of patches per state, F = counts / N."""
+        return self.final_counts / int(self.data.attrs["N"])
+
+    @property
+    def n_A(self) -> int:
+        return int(self.data.attrs["n_A"])
+
+    @property
+    def n_B(self) -> int:
+        return int(self.data.attrs["n_B"])
+
+    @property
+    def rho_effective(self) -> float:
+        return float(self.data.attrs["rho_effective"])
+
+    def first_time_below(self, threshold: float) -> xr.DataArray:
+        """Per replicate, the first *recorded* time with x < threshold (NaN if none).
+
+        For another threshold than the run's; resolution is that of the time grid.
+        """
+        below = (self.x < threshold).values
+        hit = below.any(axis=1)
+        first = np.where(hit, self.t[np.argmax(below, axis=1)], np.nan)
+        return xr.DataArray(first, coords={"replicate": self.data["replicate"]},
+                            dims=("replicate",), name="first_time_below")
+
+    def summary(self) -> xr.Dataset:
+        """x_mean, x_sem and jammed_fraction over t, in one Dataset."""
+        return xr.Dataset({"x_mean": self.x_mean, "x_sem": self.x_sem,
+                           "jammed_fraction": self.jammed_fraction}, attrs=self.data.attrs)
+
+
+# ---------------------------------------------------------------------------------
+# validation and set-up
+# ---------------------------------------------------------------------------------
+def _check_int(name: str, value: Any, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int | np.integer):
+        raise SchellingError(f"{name} must be an integer; got {name}={value!r}")
+    if value < minimum:
+        raise SchellingError(f"{name} must be at least {minimum}; got {name}={value}")
+    return int(value)
+
+
+def agents_per_type(N: int, K: int, rho: float) -> int:
+    """Agents of each type in a random city: ``round((1 - rho)/2 * N K)`` (SPEC).
+
+    Python's ``round`` (to nearest, halves to even), so the two types are always
+    equal in number and the vacancy density actually simulated is
+    ``1 - 2 n_A / (N K)``.
+    """
+    return round((1.0 - rho) / 2.0 * N * K)
+
+
+def _time_grid(t_max: float, record_every: float | None, t_eval: Any) -> np.ndarray:
+    if t_eval is not None:
+        if record_every is not None:
+            raise SchellingError("give either record_every or t_eval, not both")
+        t = np.asarray(t_eval, dtype=float)
+        if t.ndim != 1 or t.size == 0:
+            raise SchellingError("t_eval must be a non-empty 1-D array of times")
+        if not np.all(np.isfinite(t)) or t[0] < 0 or t[-1] > t_max or np.any(np.diff(t) < 0):
+            raise SchellingError(
+                f"t_eval must be sorted, finite times between 0 and t_max = {t_max}; "
+                f"got t_eval from {t.min()} to {t.max()}"
+            )
+        return t
+    if record_every is None:
+        record_every = t_max / DEFAULT_RECORDS
+    try:
+        dt = float(record_every)
+    except (TypeError, ValueError):
+        raise SchellingError(f"record_every must be a positive number; got {record_every!r}"
+                             ) from None
+    if not (dt > 0 and math.isfinite(dt)):
+        raise SchellingError(f"record_every must be a positive number; got {record_every}")
+    n = math.floor(t_max / dt * (1 + 1e-12))
+    if n > 10**7:
+        raise SchellingError(f"record_every = {dt} gives {n} records up to t_max = {t_max}: "
+                             "choose a larger record_every")
+    t = dt * np.arange(n + 1)
+    if t[-1] < t_max * (1 - 1e-12):
+        t = np.append(t, t_max)
+    t[-1] = min(t[-1], t_max)
+    return t
+
+
+def _steps_of(t: np.ndarray, N: int) -> np.ndarray:
+    """floor(t N), forgiving the rounding of t N (3 * 0.1 = 0.30000000000000004)."""
+    return np.floor(np.round(np.asarray(t, dtype=float) * N, 6)).astype(np.int64)
+
+
+def random_city(rng: np.random.Generator, N: int, K: int, n_A: int, n_B: int) -> np.ndarray:
+    """Residences (0 vacant, 1 A, 2 B) of a random city: ``n_A`` A's and ``n_B`` B's
+    placed uniformly at random over the ``N K`` residences (SPEC, "City")."""
+    occ = np.zeros(N * K, dtype=np.int8)
+    occ[:n_A] = 1
+    occ[n_A:n_A + n_B] = 2
+    rng.shuffle(occ)
+    return occ
+
+
+def city_from_counts(model: WellMixed, counts: np.ndarray) -> np.ndarray:
+    """Residences of a city with ``counts[s]`` patches in state s (patches in state
+    order; within a patch the A's, then the B's, then the vacancies)."""
+    st = model.states
+    patch = np.zeros((len(st), model.K), dtype=np.int8)
+    for s in range(len(st)):
+        patch[s, :st.a[s]] = 1
+        patch[s, st.a[s]:st.a[s] + st.b[s]] = 2
+    return np.repeat(patch, counts, axis=0).reshape(-1)
+
+
+def patch_states(model: WellMixed, occ: np.ndarray) -> np.ndarray:
+    """The state number of each patch of the residences ``occ`` (int16, or int32 for
+    more than 32767 states)."""
+    by_patch = occ.reshape(-1, model.K)
+    a = (by_patch == 1).sum(axis=1)
+    b = (by_patch == 2).sum(axis=1)
+    dtype = np.int16 if model.n_states < 2**15 else np.int32
+    return model.states.index[a, b].astype(dtype)
+
+
+def counts_of_city(model: WellMixed, occ: np.ndarray) -> np.ndarray:
+    """Patches per state of the residences ``occ``."""
+    return np.bincount(patch_states(model, occ), minlength=model.n_states).astype(np.int64)
+
+
+def _check_initial(model: WellMixed, N: int, initial: Any) -> np.ndarray:
+    counts = np.asarray(initial)
+    if counts.shape != (model.n_states,):
+        raise SchellingError(
+            f"initial must give the number of patches in each of the {model.n_states} states "
+            f"(a, b, v) of K={model.K}, in the order of model.states; got shape {counts.shape}"
+        )
+    if not np.issubdtype(counts.dtype, np.number) or np.any(counts != np.round(counts)) \
+            or np.any(counts < 0):
+        raise SchellingError("initial must hold non-negative whole numbers of patches")
+    counts = counts.astype(np.int64)
+    if int(counts.sum()) != N:
+        raise SchellingError(f"initial counts must sum to N = {N} patches; they sum to "
+                             f"{int(counts.sum())}")
+    n_A = int(counts @ model.states.a)
+    n_B = int(counts @ model.states.b)
+    if n_A != n_B:
+        raise SchellingError(f"initial city must hold as many A agents as B agents (SPEC); "
+                             f"it holds {n_A} A and {n_B} B")
+    return counts
+
+
+@dataclass
+class _Run:
+    counts: np.ndarray  # (n_records, n_states)
+    unjam_step: int
+    moves: int
+    accepted: int
+    steps: int
+
+
+class _Statics:
+    """Per-model arrays for the kernels (built once per simulate call)."""
+
+    def __init__(self, model: WellMixed) -> None:
+        st = model.states
+        K, T = model.K, model.T
+        i64 = np.int64
+        self.index = np.array(st.index, dtype=i64)
+        self.weights = np.array(patch_interface_weights(model), dtype=float)
+        a, b, v = (np.array(z, dtype=i64) for z in (st.a, st.b, st.v))
+        okA = (b < T).astype(i64)
+        okB = (a < T).astype(i64)
+        self.av_okA = a * v * okA
+        self.bv_okB = b * v * okB
+        # the four weightings (A origin, A destination, B origin, B destination),
+        # grouped by level: a, b, b, a; within a level the other count ascending
+        self.factor = np.stack([a, v * okA, b, v * okB])
+        self.level_of = np.stack([a, b, b, a])
+        self.members = -np.ones((4, K + 1, K + 1), dtype=i64)
+        self.n_members = np.zeros((4, K + 1), dtype=i64)
+        for kind in range(4):
+            for L in range(K + 1):
+                others = np.arange(K + 1 - L)
+                row = st.index[L, others] if kind in (0, 3) else st.index[others, L]
+                self.members[kind, L, :len(row)] = row
+                self.n_members[kind, L] = len(row)
+        padded = -np.ones((K + 2, K + 2), dtype=i64)
+        padded[:K + 1, :K + 1] = st.index
+        self.minusA = np.where(a > 0, padded[a - 1, b], -1).astype(i64)
+        self.minusB = np.where(b > 0, padded[a, b - 1], -1).astype(i64)
+        self.plusA = np.where(v > 0, padded[a + 1, b], -1).astype(i64)
+        self.plusB = np.where(v > 0, padded[a, b + 1], -1).astype(i64)
+        # the micro kernel's tables, by agent type (row 0: A, row 1: B)
+        self.accepts = np.stack([okA, okB]).astype(np.int8)
+        self.leave = np.stack([self.minusA, self.minusB])
+        self.arrive = np.stack([self.plusA, self.plusB])
+
+
+def _new_ctl(counts: np.ndarray, weights: np.ndarray, threshold: float, N: int
+             ) -> tuple[np.ndarray, np.ndarray]:
+    ctl = np.zeros(_kernels.N_CTL, dtype=np.int64)
+    x0 = float(counts @ weights)
+    ctl[_kernels.UNJAM] = 0 if x0 < threshold * N else -1
+    return ctl, np.array([x0])
+
+
+def run_micro(model: WellMixed, occ: np.ndarray, rec_steps: np.ndarray,
+              rng: np.random.Generator, threshold: float, *, statics: _Statics | None = None,
+              chunk: int = _MICRO_CHUNK, on_steps: Callable[[int], None] | None = None) -> _Run:
+    """Run the microscopic kernel on residences ``occ`` (modified in place) up to the
+    last of ``rec_steps``, drawing one 64-bit word per attempt from ``rng``."""
+    statics = statics or _Statics(model)
+    K = model.K
+    N = occ.shape[0] // K
+    ps = patch_states(model, occ)
+    counts = np.bincount(ps, minlength=model.n_states).astype(np.int64)
+    rec_counts = np.zeros((len(rec_steps), model.n_states), dtype=np.int64)
+    ctl, xsum = _new_ctl(counts, statics.weights, threshold, N)
+    rec_steps = np.ascontiguousarray(rec_steps, dtype=np.int64)
+    before = 0
+    S_end = int(rec_steps[-1])
+    while True:
+        # one word per attempt: never draw many more than the run can use
+        words = rng.bit_generator.random_raw(min(chunk, S_end - int(ctl[_kernels.STEP]) + 64))
+        _kernels.micro_advance(words, occ, ps, counts, statics.accepts, statics.leave,
+                               statics.arrive, statics.weights, K, threshold * N, rec_steps,
+                               rec_counts, ctl, xsum)
+        if on_steps is not None:
+            on_steps(int(ctl[_kernels.STEP]) - before)
+            before = int(ctl[_kernels.STEP])
+        if ctl[_kernels.STATUS] == _kernels.DONE:
+            break
+    return _Run(counts=rec_counts, unjam_step=int(ctl[_kernels.UNJAM]),
+                moves=int(ctl[_kernels.MOVES]), accepted=int(ctl[_kernels.ACCEPTED]),
+                steps=int(ctl[_kernels.STEP]))
+
+
+def run_rejection_free(model: WellMixed, counts: np.ndarray, rec_steps: np.ndarray,
+                       rng: np.random.Generator, threshold: float, *,
+                       statics: _Statics | None = None, chunk: int = _RF_CHUNK,
+                       max_moves: int = _RF_MAX_MOVES,
+                       on_steps: Callable[[int], None] | None = None) -> _Run:
+    """Run the rejection-free kernel from ``counts`` (modified in place) up to the
+    last of ``rec_steps``, drawing uniforms from ``rng`` (``rng.random``)."""
+    statics = statics or _Statics(model)
+    N = int(counts.sum())
+    NK = N * model.K
+    rec_counts = np.zeros((len(rec_steps), model.n_states), dtype=np.int64)
+    ctl, xsum = _new_ctl(counts, statics.weights, threshold, N)
+    rec_steps = np.ascontiguousarray(rec_steps, dtype=np.int64)
+    size = min(chunk, 1024)  # grows to `chunk`: short runs draw few numbers
+    u = rng.random(size)
+    before = 0
+    s = statics
+    while True:
+        _kernels.rejection_free_advance(
+            u, counts, s.factor, s.level_of, s.members, s.n_members, s.av_okA, s.bv_okB,
+            s.minusA, s.minusB, s.plusA, s.plusB, s.weights, NK, threshold * N,
+            rec_steps, rec_counts, ctl, xsum, max_moves)
+        if on_steps is not None:
+            on_steps(int(ctl[_kernels.STEP]) - before)
+            before = int(ctl[_kernels.STEP])
+        status = ctl[_kernels.STATUS]
+        if status == _kernels.DONE:
+            break
+        if status == _kernels.NEED_NUMBERS:  # keep the unused numbers, append fresh ones
+            size = min(2 * size, chunk)
+            u = np.concatenate([u[ctl[_kernels.POS]:], rng.random(size)])
+            ctl[_kernels.POS] = 0
+    return _Run(counts=rec_counts, unjam_step=int(ctl[_kernels.UNJAM]),
+                moves=int(ctl[_kernels.MOVES]), accepted=int(ctl[_kernels.MOVES]),
+                steps=int(ctl[_kernels.STEP]))
+
+
+# ---------------------------------------------------------------------------------
+# the public entry point
+# ---------------------------------------------------------------------------------
+def simulate(
+    model: WellMixed,
+    *,
+    N: int,
+    rho: float | None,
+    t_max: float,
+    replicates: int | None = None,
+    seed: SeedLike = None,
+    engine: Engine = "rejection-free",
+    record_every: float | None = None,
+    t_eval: Sequence[float] | np.ndarray | None = None,
+    initial: Sequence[int] | np.ndarray | None = None,
+    replicate_ids: Sequence[int] | None = None,
+    jam_threshold: float = DEFAULT_JAM_THRESHOLD,
+    record_counts: bool = False,
+    progress: bool | None = None,
+) -> WellMixedEnsemble:
+    """Exact stochastic simulation of Model A (paper section II, Figs. 1 and 2).
+
+    Parameters
+    ----------
+    model
+        ``WellMixed(K, T)``.
+    N
+        Number of patches (``N K`` must stay below 2**32).
+    rho
+        Vacancy density of a random initial city. Each type gets
+        ``round((1 - rho)/2 * N K)`` agents (SPEC; Python's round, halves to even),
+        placed uniformly at random over all residences, so the two types are equal
+        and the density actually simulated is ``rho_effective = 1 - 2 n_A / (N K)``,
+        recorded in the result with ``n_A`` and ``n_B``. May be ``None`` when
+        ``initial`` is given (then it is only checked against it).
+    t_max
+        Length of the run, in units of ``N`` steps.
+    replicates, replicate_ids
+        How many replicates (default 1), or exactly which: replicate ``i`` draws
+        from ``schelling.seeds.replicate_rng(seed, i)``, so it gives the same numbers
+        alone as in a batch. ``replicates=n`` means ids ``0 .. n-1``.
+    seed
+        int, SeedSequence or None (fresh entropy; the seed used is recorded).
+    engine
+        ``"rejection-free"`` (default: cost per move that changes the city) or
+        ``"micro"`` (residences, step by step). The same process, exactly.
+    record_every, t_eval
+        The time grid of x: every ``record_every`` from 0 to ``t_max`` (default
+        ``t_max / 200``), or the sorted times ``t_eval`` in [0, t_max]. The state at
+        time t is the state after ``floor(t N)`` steps.
+    initial
+        Start from a given city: the number of patches in each state, in the order
+        of ``model.states`` (length ``model.n_states``, summing to ``N``, as many A's
+        as B's). Default: a random city with density ``rho``.
+    jam_threshold
+        A replicate unjams at the first step after which ``x < jam_threshold``
+        (default 0.25: jammed states have x near 0.45, segregated ones near 0).
+    record_counts
+        Also keep the counts per patch state at every recorded time.
+    progress
+        Progress bar over simulated time (None: only on a terminal).
+
+    Returns
+    -------
+    WellMixedEnsemble
+        x(t) per replicate (patch-averaged interface density, SPEC), final counts
+        per state, unjamming time per replicate, and summaries (``x_mean``, ``x_sem``,
+        ``jammed_fraction``); provenance in the attrs.
+    """
+    if not isinstance(model, WellMixed):
+        raise SchellingError(f"model must be a WellMixed(K, T); got {model!r}")
+    K = model.K
+    N = _check_int("N", N, 1)
+    if N * K > 2**32 - 1:
+        raise SchellingError(f"N*K must stay below 2**32 = {2**32}; got N={N}, K={K}: "
+                             f"use N <= {(2**32 - 1) // K}")
+    try:
+        t_max = float(t_max)
+    except (TypeError, ValueError):
+        raise SchellingError(f"t_max must be a positive number; got {t_max!r}") from None
+    if not (t_max > 0 and math.isfinite(t_max)):
+        raise SchellingError(f"t_max must be a positive, finite time; got t_max={t_max}")
+    if engine not in ENGINES:
+        raise SchellingError(f"engine must be one of {', '.join(ENGINES)}; got {engine!r}")
+    try:
+        jam_threshold = float(jam_threshold)
+    except (TypeError, ValueError):
+        raise SchellingError(f"jam_threshold must be a number; got {jam_threshold!r}") from None
+    if not 0.0 < jam_threshold <= 1.0:
+        raise SchellingError(f"jam_threshold must lie in (0, 1] (x lies in [0, 1]); got "
+                             f"{jam_threshold}")
+    if replicate_ids is not None:
+        ids = [_check_int("replicate id", i, 0) for i in replicate_ids]
+        if not ids or len(set(ids)) != len(ids):
+            raise SchellingError("replicate_ids must be a non-empty list of distinct integers")
+        if replicates is not None and replicates != len(ids):
+            raise SchellingError(f"replicates={replicates} but {len(ids)} replicate_ids given: "
+                                 "give one or the other")
+    else:
+        ids = list(range(_check_int("replicates", 1 if replicates is None else replicates, 1)))
+
+    if initial is not None:
+        counts0 = _check_initial(model, N, initial)
+        n_A = n_B = int(counts0 @ model.states.a)
+        if rho is not None:
+            rho = check_rho(rho)
+            if agents_per_type(N, K, rho) != n_A:
+                raise SchellingError(
+                    f"initial city holds {n_A} agents of each type, but rho={rho} gives "
+                    f"{agents_per_type(N, K, rho)}: pass rho=None with initial")
+    else:
+        if rho is None:
+            raise SchellingError("give rho (the vacancy density) or an initial city")
+        rho = check_rho(rho)
+        counts0 = None
+        n_A = n_B = agents_per_type(N, K, rho)
+        if n_A < 1:
+            raise SchellingError(f"rho={rho} with N*K={N * K} residences leaves no agents")
+        if N * K - 2 * n_A < 1:
+            raise SchellingError(f"rho={rho} with N*K={N * K} residences leaves no vacancy "
+                                 f"after rounding to {n_A} agents per type: raise N or rho")
+    rho_eff = 1.0 - 2.0 * n_A / (N * K)
+
+    t = _time_grid(t_max, record_every, t_eval)
+    S_end = int(_steps_of(np.array([t_max]), N)[0])
+    rec_steps = np.append(_steps_of(t, N), S_end)
+    used_seed = resolve_seed(seed)
+    statics = _Statics(model)
+
+    n_rep = len(ids)
+    counts_out = np.zeros((n_rep, len(rec_steps), model.n_states), dtype=np.int64)
+    unjam = np.full(n_rep, np.nan)
+    moves = np.zeros(n_rep, dtype=np.int64)
+    with bar(total=n_rep * S_end / N, desc=f"Model A ({engine})", enabled=progress,
+             unit="t") as pbar:
+        def on_steps(n: int) -> None:
+            pbar.update(n / N)
+
+        for j, rep in enumerate(ids):
+            rng = replicate_rng(used_seed, rep)
+            if engine == "micro":
+                occ = (city_from_counts(model, counts0) if counts0 is not None
+                       else random_city(rng, N, K, n_A, n_B))
+                run = run_micro(model, occ, rec_steps, rng, jam_threshold, statics=statics,
+                                on_steps=on_steps)
+            else:
+                counts = (counts0.copy() if counts0 is not None
+                          else counts_of_city(model, random_city(rng, N, K, n_A, n_B)))
+                run = run_rejection_free(model, counts, rec_steps, rng, jam_threshold,
+                                         statics=statics, on_steps=on_steps)
+            counts_out[j] = run.counts
+            unjam[j] = run.unjam_step / N if run.unjam_step >= 0 else np.nan
+            moves[j] = run.moves
+
+    x = np.asarray(interface_density(model, counts_out[:, :-1, :] / N))
+    st = model.states
+    coords = {"replicate": np.array(ids, dtype=np.int64), "t": t,
+              "state": np.arange(model.n_states),
+              "a": ("state", np.array(st.a)), "b": ("state", np.array(st.b)),
+              "v": ("state", np.array(st.v))}
+    data = {
+        "x": (("replicate", "t"), x),
+        "final_counts": (("replicate", "state"), counts_out[:, -1, :]),
+        "unjamming_time": (("replicate",), unjam),
+        "moves": (("replicate",), moves),
+    }
+    if record_counts:
+        data["counts"] = (("replicate", "t", "state"), counts_out[:, :-1, :])
+    parameters = {"K": K, "T": model.T, "N": N, "rho": rho, "t_max": t_max,
+                  "initial": "given" if counts0 is not None else "random",
+                  "jam_threshold": jam_threshold}
+    attrs = provenance(model="WellMixed", parameters=parameters, seed=used_seed, engine=engine,
+                       N=N, K=K, T=model.T, t_max=t_max, n_A=n_A, n_B=n_B,
+                       rho_effective=rho_eff, jam_threshold=jam_threshold,
+                       initial_counts=None if counts0 is None else counts0.tolist(),
+                       time_unit="N steps; the state at t is the state after floor(t N) steps")
+    ds = xr.Dataset(data, coords=coords, attrs=attrs)
+    ds["x"].attrs["long_name"] = "interface density (patch average, SPEC)"
+    ds["unjamming_time"].attrs["long_name"] = f"first time x < {jam_threshold} (NaN: never)"
+    return WellMixedEnsemble(ds)

@@ -1,0 +1,290 @@
+"""Exact tests of the stochastic engines of Model A (schelling.wellmixed.stochastic).
+
+Kernel against reference number for number, conservation, reproducibility,
+replicate independence, the rounding rule, bad input, the CLI. The statistical
+checks (engines against each other, against the exact law of a tiny city and
+against the mean field) are in tests/statistical/test_wellmixed_simulation.py.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from schelling.cli import main
+from schelling.errors import SchellingError
+from schelling.seeds import replicate_rng
+from schelling.wellmixed import WellMixed, reference, stochastic
+from schelling.wellmixed.observables import interface_density
+from schelling.wellmixed.stochastic import WellMixedEnsemble, simulate
+
+MODEL = WellMixed(K=9, T=3)
+ENGINES = ["micro", "rejection-free"]
+
+
+def _reference_run(model, engine, *, N, rho, t_max, seed, rep, t, threshold):
+    """The reference engine, fed the same generator, in the same state, as simulate()."""
+    n = stochastic.agents_per_type(N, model.K, rho)
+    rec = np.append(stochastic._steps_of(t, N), stochastic._steps_of(np.array([t_max]), N))
+    rng = replicate_rng(seed, rep)
+    occ = stochastic.random_city(rng, N, model.K, n, n)
+    if engine == "micro":
+        return reference.micro(model, occ, rec, rng, threshold)
+    return reference.rejection_free(model, stochastic.counts_of_city(model, occ), rec, rng,
+                                    threshold)
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+@pytest.mark.parametrize(("K", "T", "N", "rho", "seed"),
+                         [(9, 3, 12, 0.2, 1), (9, 3, 12, 0.3, 2), (4, 2, 5, 0.4, 3),
+                          (3, 1, 6, 0.5, 4)])
+def test_kernel_equals_reference(engine, K, T, N, rho, seed):
+    model = WellMixed(K=K, T=T)
+    t_max, threshold = 40.0, 0.3
+    runs = simulate(model, N=N, rho=rho, t_max=t_max, seed=seed, engine=engine,
+                    record_every=0.5, record_counts=True, jam_threshold=threshold,
+                    replicate_ids=[5])
+    ref = _reference_run(model, engine, N=N, rho=rho, t_max=t_max, seed=seed, rep=5,
+                         t=runs.t, threshold=threshold)
+    assert ref.moves > 5  # the run did something
+    np.testing.assert_array_equal(runs.data["counts"].values[0], ref.counts[:-1])
+    np.testing.assert_array_equal(runs.final_counts.values[0], ref.final_counts)
+    assert int(runs.data["moves"].values[0]) == ref.moves
+    expected_unjam = ref.unjam_step / N if ref.unjam_step >= 0 else np.nan
+    np.testing.assert_equal(runs.unjamming_time.values[0], expected_unjam)
+
+
+def test_reference_comparison_sees_an_unjamming():
+    # the unjamming step must be compared too: find a case where it is finite
+    runs = simulate(MODEL, N=12, rho=0.3, t_max=40, seed=2, replicates=4,
+                    engine="rejection-free", jam_threshold=0.3)
+    assert np.isfinite(runs.unjamming_time.values).any()
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_chunking_of_random_numbers_is_invisible(engine):
+    N, rho = 15, 0.25
+    n = stochastic.agents_per_type(N, MODEL.K, rho)
+    rec = np.arange(0, 30 * N + 1, 7, dtype=np.int64)
+    out = []
+    for chunk, max_moves in ((5, 3), (1 << 16, 1 << 20)):
+        rng = replicate_rng(9, 0)
+        occ = stochastic.random_city(rng, N, MODEL.K, n, n)
+        if engine == "micro":
+            run = stochastic.run_micro(MODEL, occ, rec, rng, 0.3, chunk=chunk)
+        else:
+            run = stochastic.run_rejection_free(MODEL, stochastic.counts_of_city(MODEL, occ),
+                                                rec, rng, 0.3, chunk=chunk,
+                                                max_moves=max_moves)
+        out.append(run)
+    assert out[0].moves > 10
+    np.testing.assert_array_equal(out[0].counts, out[1].counts)
+    assert out[0].unjam_step == out[1].unjam_step
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_agents_and_patches_conserved(engine):
+    N, rho = 40, 0.2
+    runs = simulate(MODEL, N=N, rho=rho, t_max=30, seed=3, replicates=3, engine=engine,
+                    record_counts=True)
+    counts = runs.data["counts"].values  # (replicate, t, state)
+    n = stochastic.agents_per_type(N, MODEL.K, rho)
+    assert np.all(counts >= 0)
+    np.testing.assert_array_equal(counts.sum(axis=-1), N)
+    np.testing.assert_array_equal(counts @ MODEL.states.a, n)
+    np.testing.assert_array_equal(counts @ MODEL.states.b, n)
+    np.testing.assert_array_equal(runs.final_counts.values @ MODEL.states.a, n)
+    # x is the patch-averaged interface density of F = counts / N
+    np.testing.assert_allclose(runs.x.values, interface_density(MODEL, counts / N))
+    assert np.all(runs.data["moves"].values > 0)
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_same_seed_same_result_and_replicates_stand_alone(engine):
+    kw = dict(N=30, rho=0.2, t_max=20, engine=engine)
+    batch = simulate(MODEL, replicates=4, seed=11, **kw)
+    again = simulate(MODEL, replicates=4, seed=11, **kw)
+    np.testing.assert_array_equal(batch.x.values, again.x.values)
+    alone = simulate(MODEL, replicate_ids=[2], seed=11, **kw)
+    np.testing.assert_array_equal(alone.x.values[0], batch.x.values[2])
+    np.testing.assert_array_equal(alone.final_counts.values[0], batch.final_counts.values[2])
+    assert alone.data["replicate"].values.tolist() == [2]
+    other = simulate(MODEL, replicates=4, seed=12, **kw)
+    assert not np.array_equal(other.x.values, batch.x.values)
+    # replicates differ from each other
+    assert not np.array_equal(batch.x.values[0], batch.x.values[1])
+
+
+def test_seed_none_is_recorded_and_rebuilds_the_result():
+    runs = simulate(MODEL, N=20, rho=0.2, t_max=10, seed=None, replicates=2)
+    rerun = simulate(MODEL, N=20, rho=0.2, t_max=10, seed=runs.seed, replicates=2)
+    np.testing.assert_array_equal(runs.x.values, rerun.x.values)
+    params = runs.provenance["parameters"]
+    assert params["N"] == 20 and params["K"] == 9 and params["T"] == 3
+    assert runs.data.attrs["engine"] == "rejection-free"
+
+
+def test_rounding_rule_and_effective_rho_recorded():
+    N, K, rho = 7, 9, 0.1  # (1 - rho)/2 * N K = 28.35 -> 28 agents of each type
+    runs = simulate(WellMixed(K=K, T=3), N=N, rho=rho, t_max=1, seed=0)
+    assert runs.n_A == runs.n_B == 28
+    assert runs.rho_effective == pytest.approx(1 - 56 / 63)
+    assert stochastic.agents_per_type(2, 5, 0.5) == 2  # 2.5 rounds half to even
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_initial_city_and_time_grid(engine):
+    st = MODEL.states
+    counts = np.zeros(MODEL.n_states, dtype=int)
+    counts[st.of_counts(6, 0)] = 5  # segregated: 5 patches of A, 5 of B, 3 vacancies each
+    counts[st.of_counts(0, 6)] = 5
+    t_eval = [0.0, 0.5, 2.0, 10.0]
+    runs = simulate(MODEL, N=10, rho=None, t_max=10, initial=counts, seed=1, engine=engine,
+                    t_eval=t_eval, record_counts=True)
+    np.testing.assert_array_equal(runs.t, t_eval)
+    np.testing.assert_array_equal(runs.data["counts"].values[0, 0], counts)
+    assert runs.x.values[0, 0] == 0.0
+    assert runs.unjamming_time.values[0] == 0.0  # already below the threshold at t = 0
+    assert runs.rho_effective == pytest.approx(1 / 3)
+    # A's only ever enter patches with b < T: a segregated city stays segregated
+    assert np.all(runs.x.values == 0.0)
+    assert runs.data["moves"].values[0] > 0
+
+
+def test_absorbing_city_costs_nothing_with_the_rejection_free_engine():
+    # every vacancy sits in a patch with a >= T and b >= T: nothing can ever move
+    counts = np.zeros(MODEL.n_states, dtype=int)
+    counts[MODEL.states.of_counts(3, 3)] = 50
+    runs = simulate(MODEL, N=50, rho=None, t_max=1e12, initial=counts, seed=1)
+    assert runs.data["moves"].values[0] == 0
+    np.testing.assert_array_equal(runs.final_counts.values[0], counts)
+    assert np.isnan(runs.unjamming_time.values[0])
+    assert runs.jammed_fraction.values[-1] == 1.0
+
+
+def test_unjamming_time_and_jammed_fraction_agree_with_x():
+    runs = simulate(MODEL, N=100, rho=0.2, t_max=300, seed=4, replicates=6, record_every=1)
+    u = runs.unjamming_time.values
+    assert np.isfinite(u).all()  # rho = 0.2 segregates well within t = 300
+    x = runs.x.values
+    for i in range(runs.n_replicates):
+        before = runs.t < u[i]
+        assert np.all(x[i, before] >= runs.jam_threshold)  # not unjammed before u
+        assert x[i, runs.t >= u[i]][0] < runs.jam_threshold + 0.05
+    frac = runs.jammed_fraction.values
+    np.testing.assert_allclose(frac, (u[:, None] > runs.t[None, :]).mean(axis=0))
+    assert frac[0] == 1.0 and frac[-1] == 0.0
+    # the grid-resolution version is never earlier than the exact one
+    assert np.all(runs.first_time_below(runs.jam_threshold).values >= u)
+    s = runs.summary()
+    assert set(s.data_vars) == {"x_mean", "x_sem", "jammed_fraction"}
+    np.testing.assert_allclose(s["x_sem"].values, x.std(axis=0, ddof=1) / np.sqrt(6))
+
+
+def test_save_and_load_round_trip(tmp_path):
+    runs = simulate(MODEL, N=20, rho=0.2, t_max=5, seed=3, replicates=2)
+    path = runs.save(tmp_path / "runs.nc")
+    back = WellMixedEnsemble.load(path)
+    np.testing.assert_array_equal(back.x.values, runs.x.values)
+    assert back.seed == 3 and back.n_A == runs.n_A and back.rho_effective == runs.rho_effective
+    np.testing.assert_array_equal(back.unjamming_time.values, runs.unjamming_time.values)
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_progress_bar_does_not_change_the_numbers(engine, capsys):
+    kw = dict(N=20, rho=0.2, t_max=5, seed=3, replicates=2, engine=engine)
+    shown = simulate(MODEL, progress=True, **kw)
+    assert "Model A" in capsys.readouterr().err  # the bar went to stderr
+    np.testing.assert_array_equal(shown.x.values, simulate(MODEL, progress=False, **kw).x.values)
+
+
+def test_model_simulate_delegates():
+    runs = MODEL.simulate(20, 0.2, 5, seed=3, replicates=2)
+    direct = simulate(MODEL, N=20, rho=0.2, t_max=5, seed=3, replicates=2)
+    np.testing.assert_array_equal(runs.x.values, direct.x.values)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        (dict(rho=0.0), "rho"),
+        (dict(rho=1.2), "rho"),
+        (dict(rho=None), "give rho"),
+        (dict(N=0), "N must be at least 1"),
+        (dict(N=2.5), "N must be an integer"),
+        (dict(N=10**9), "2\\*\\*32"),
+        (dict(t_max=0), "t_max"),
+        (dict(t_max=float("inf")), "t_max"),
+        (dict(engine="gillespie"), "engine"),
+        (dict(replicates=0), "replicates"),
+        (dict(replicate_ids=[1, 1]), "distinct"),
+        (dict(replicates=3, replicate_ids=[1, 2]), "replicate_ids"),
+        (dict(jam_threshold=0.0), "jam_threshold"),
+        (dict(record_every=-1.0), "record_every"),
+        (dict(t_eval=[0.0, 20.0]), "t_eval"),
+        (dict(t_eval=[2.0, 1.0]), "t_eval"),
+        (dict(t_eval=[1.0], record_every=1.0), "not both"),
+        (dict(N=2, rho=0.01), "no vacancy"),
+        (dict(initial=[1, 2, 3]), "55 states"),
+        (dict(initial=np.full(55, -1)), "non-negative"),
+    ],
+)
+def test_bad_input(kwargs, message):
+    base = dict(N=20, rho=0.2, t_max=10.0, seed=1)
+    base.update(kwargs)
+    with pytest.raises(SchellingError, match=message):
+        simulate(MODEL, **base)
+
+
+def test_bad_initial_cities():
+    st = MODEL.states
+    counts = np.zeros(MODEL.n_states, dtype=int)
+    counts[st.of_counts(4, 2)] = 10
+    with pytest.raises(SchellingError, match="as many A agents as B"):
+        simulate(MODEL, N=10, rho=None, t_max=1, initial=counts)
+    counts[st.of_counts(4, 2)] = 9
+    with pytest.raises(SchellingError, match="sum to N = 10"):
+        simulate(MODEL, N=10, rho=None, t_max=1, initial=counts)
+    counts[:] = 0
+    counts[st.of_counts(3, 3)] = 10  # 60 agents of 90 residences: rho = 1/3
+    with pytest.raises(SchellingError, match="pass rho=None"):
+        simulate(MODEL, N=10, rho=0.2, t_max=1, initial=counts)
+    ok = simulate(MODEL, N=10, rho=1 / 3, t_max=1, initial=counts)  # consistent: accepted
+    assert ok.n_A == 30
+
+
+def test_cli_json(capsys, tmp_path):
+    out = tmp_path / "a.nc"
+    code = main(["simulate", "wellmixed", "--N", "50", "--rho", "0.2", "--t-max", "50",
+                 "--replicates", "3", "--seed", "1", "--engine", "micro",
+                 "--record-every", "5", "--out", str(out), "--json"])
+    assert code == 0
+    payload = json.loads(capsys.readouterr().out)
+    for key in ("x_final_mean", "x_final_sem", "jammed_fraction", "seed", "engine"):
+        assert key in payload
+    assert payload["seed"] == 1 and payload["engine"] == "micro"
+    runs = simulate(MODEL, N=50, rho=0.2, t_max=50, replicates=3, seed=1, engine="micro",
+                    record_every=5)
+    assert payload["x_final_mean"] == pytest.approx(float(runs.x.values[:, -1].mean()))
+    assert out.exists()
+    assert WellMixedEnsemble.load(out).x.shape == (3, 11)
+    # rerun replicate 2 alone from the command line
+    main(["simulate", "wellmixed", "--N", "50", "--rho", "0.2", "--t-max", "50",
+          "--replicates", "1", "--first-replicate", "2", "--seed", "1", "--engine", "micro",
+          "--json"])
+    alone = json.loads(capsys.readouterr().out)
+    assert alone["x_final"] == [pytest.approx(payload["x_final"][2])]
+
+
+def test_cli_summary_and_errors(capsys):
+    assert main(["simulate", "wellmixed", "--N", "30", "--rho", "0.2", "--t-max", "5",
+                 "--seed", "2"]) == 0
+    assert "Model A" in capsys.readouterr().out
+    assert main(["simulate", "wellmixed", "--N", "30", "--rho", "1.5", "--t-max", "5"]) == 2
+    err = capsys.readouterr().err
+    assert "rho" in err and "Traceback" not in err
+    assert main(["simulate", "wellmixed", "--N", "30", "--rho", "0.2", "--t-max", "5",
+                 "--T", "12"]) == 2
+    assert "T must be between" in capsys.readouterr().err
