@@ -1,0 +1,157 @@
+"""``schelling simulate lattice`` and ``schelling animate lattice``: the lattice model."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from typing import Any
+
+import numpy as np
+
+from ..errors import SchellingError
+from ._common import Parsers, positive_float, positive_int
+
+
+def _times(text: str) -> list[float]:
+    """A comma-separated list of times: ``0,10,100``."""
+    try:
+        values = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"must be comma-separated numbers such as 0,10,100; got {text}") from None
+    if not values:
+        raise argparse.ArgumentTypeError("give at least one time")
+    return values
+
+
+def _lattice(args: argparse.Namespace) -> Any:
+    from ..lattice import Lattice
+
+    T: float | int | None = args.T
+    if T is not None and args.rule == "twin" and float(T).is_integer():
+        T = int(T)
+    return Lattice(args.L, T=T, rule=args.rule, boundary=args.boundary,
+                   neighbourhood=args.neighbourhood, radius=args.radius,
+                   wanted_share=args.wanted_share, wanted_count=args.wanted_count)
+
+
+def _rule_text(lat: Any) -> str:
+    if lat.rule == "classic":
+        want = (f"wanted_count={lat.wanted_count}" if lat.wanted_count is not None
+                else f"wanted_share={lat.wanted_share:g}")
+        return f"classic ({want})"
+    return f"{lat.rule} (T={lat.T:g})"
+
+
+def _simulate(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
+    lat = _lattice(args)
+    ens = lat.simulate(args.rho, args.t_max, replicates=args.replicates, seed=args.seed,
+                       first_replicate=args.first_replicate, record_every=args.record_every,
+                       snapshots=args.snapshots, progress=args.progress)
+    out = str(ens.save(args.out)) if args.out else None
+    summary = ens.summary()
+    nA, nB = lat.agent_counts(args.rho)
+    payload: dict[str, Any] = {
+        "model": "Lattice", **lat.parameters, "rho": args.rho, "N_A": nA, "N_B": nB,
+        **summary,
+        "x_final": ens.x_final.tolist(),
+        "frozen": ens.data["frozen"].values.tolist(),
+        "t_frozen": [None if math.isnan(v) else float(v) for v in ens.data["t_frozen"].values],
+        "replicate_ids": ens.data["replicate"].values.tolist(),
+        "time_unit": ens.data.attrs["time_unit"],
+        "snapshot_times": (ens.data["snapshot_time"].values.tolist()
+                           if "snapshot_time" in ens.data.coords else []),
+        "out": out,
+    }
+    n = ens.n_replicates
+    sem = summary["x_final_sem"]
+    lines = [
+        f"Lattice {lat.L}x{lat.L}, {lat.boundary} edges, {lat.neighbourhood} radius "
+        f"{lat.radius}, rule {_rule_text(lat)}, rho={args.rho:g} ({nA} A + {nB} B), "
+        f"seed {ens.seed}",
+        f"  x(t_max={args.t_max:g}) = {summary['x_final_mean']:.6g}"
+        + ("" if math.isnan(sem) else f" +- {sem:.2g} (sem)") + f" over {n} replicate(s)",
+        f"  s = {summary['s_final_mean']:.4g}, unhappy = {summary['unhappy_final_mean']:.4g}, "
+        f"frozen: {round(summary['frozen_fraction'] * n)} of {n}",
+    ]
+    if out:
+        lines.append(f"  written to {out}")
+    return "\n".join(lines), payload
+
+
+def _animate(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
+    from ..lattice.plotting import animate
+
+    lat = _lattice(args)
+    if not str(args.out).lower().endswith((".gif", ".mp4")):
+        raise SchellingError(f"--out must end in .gif or .mp4; got {args.out}")
+    if args.frames < 2:
+        raise SchellingError(f"--frames must be at least 2; got {args.frames}")
+    times = np.linspace(0.0, args.t_max, args.frames)
+    if lat.scheme == "sweep":
+        times = np.unique(np.round(times))
+    ens = lat.simulate(args.rho, args.t_max, replicates=1, seed=args.seed,
+                       first_replicate=args.replicate, snapshots=times.tolist(),
+                       progress=args.progress)
+    path = animate(ens, args.out, fps=args.fps)
+    summary = ens.summary()
+    payload = {"model": "Lattice", **lat.parameters, "rho": args.rho, "out": str(path),
+               "frames": int(times.size), "seed": ens.seed, "replicate": args.replicate,
+               "x_final": summary["x_final_mean"], "frozen": bool(summary["frozen_fraction"])}
+    text = (f"animation of {times.size} frames (t = 0 .. {args.t_max:g}) of the {lat.rule} rule "
+            f"on {lat.L}x{lat.L}, rho={args.rho:g}, seed {ens.seed}, written to {path}")
+    return text, payload
+
+
+def _add_model_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--L", type=positive_int, required=True, help="lattice side (L x L sites)")
+    p.add_argument("--rho", type=float, required=True,
+                   help="vacancy density; each type gets round((1-rho)/2 L^2) agents")
+    p.add_argument("--rule", choices=["twin", "gauvin", "classic"], default="twin",
+                   help="twin (default: Model A's twin, K=9 block), gauvin (Gauvin et al. "
+                   "2009) or classic (NetLogo / Mesa)")
+    p.add_argument("--T", type=float, default=None,
+                   help="twin: integer threshold (default 3); gauvin: tolerated unlike share "
+                   "in [0, 1] (default 0.5)")
+    p.add_argument("--wanted-share", dest="wanted_share", type=float, default=None,
+                   help="classic: wanted share of like neighbours (default 0.3)")
+    p.add_argument("--wanted-count", dest="wanted_count", type=int, default=None,
+                   help="classic: wanted number of like neighbours instead of a share")
+    p.add_argument("--boundary", choices=["periodic", "free"], default="periodic",
+                   help="periodic (default) or free edges")
+    p.add_argument("--neighbourhood", choices=["moore", "von_neumann"], default="moore",
+                   help="moore (default) or von_neumann")
+    p.add_argument("--radius", type=positive_int, default=1, help="neighbourhood radius (1)")
+    p.add_argument("--t-max", dest="t_max", type=positive_float, required=True,
+                   help="length of the run: units of L*L attempts (classic: sweeps)")
+    p.add_argument("--seed", type=int, default=None,
+                   help="random seed (default: fresh, and reported)")
+    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                   help="progress bar on stderr (default: only on a terminal)")
+
+
+def register(parsers: Parsers) -> None:
+    p = parsers.command(
+        "lattice",
+        "simulate the lattice model (twin of Model A, Gauvin et al., or classic Schelling)",
+        _simulate, group="simulate")
+    _add_model_arguments(p)
+    p.add_argument("--replicates", type=positive_int, default=1,
+                   help="number of replicates (default 1)")
+    p.add_argument("--first-replicate", dest="first_replicate", type=int, default=0,
+                   help="index of the first replicate, to rerun replicate i alone (default 0)")
+    p.add_argument("--record-every", dest="record_every", type=positive_float, default=None,
+                   help="time between records (default t_max/100, or 1 for t_max < 100)")
+    p.add_argument("--snapshots", type=_times, default=None,
+                   help="times at which to keep the whole city, e.g. 0,10,100")
+    p.add_argument("--out", default=None, help="write the ensemble to this netCDF file (.nc)")
+
+    a = parsers.command("lattice", "animate one run of the lattice model (GIF or MP4)",
+                        _animate, group="animate")
+    _add_model_arguments(a)
+    a.add_argument("--out", required=True, help="the animation file, .gif (or .mp4: ffmpeg)")
+    a.add_argument("--frames", type=positive_int, default=50,
+                   help="number of frames, evenly spaced from 0 to t_max (default 50)")
+    a.add_argument("--fps", type=positive_int, default=10, help="frames per second (10)")
+    a.add_argument("--replicate", type=int, default=0,
+                   help="which replicate of the seed to show (default 0)")

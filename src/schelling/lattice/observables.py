@@ -1,0 +1,177 @@
+"""Observables of a lattice city, from an L x L grid (0 vacant, 1 A, 2 B).
+
+Readable NumPy versions; the simulation computes the same numbers in :mod:`._kernels` from the
+neighbour counts it keeps, and the tests check the two against each other and against
+brute-force loops.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+
+from ..errors import SchellingError
+from .model import Lattice
+
+
+def check_grid(lattice: Lattice, grid: np.ndarray) -> np.ndarray:
+    """Validate a city: an L x L array of 0 (vacant), 1 (A) and 2 (B); returned as int8."""
+    grid = np.asarray(grid)
+    if grid.shape != (lattice.L, lattice.L):
+        raise SchellingError(
+            f"a city of this lattice is a {lattice.L} x {lattice.L} array; got shape {grid.shape}"
+        )
+    if grid.size and (grid.min() < 0 or grid.max() > 2):
+        raise SchellingError("a city holds only 0 (vacant), 1 (type A) and 2 (type B)")
+    return grid.astype(np.int8)
+
+
+def _shifted(lattice: Lattice, mask: np.ndarray, dy: int, dx: int) -> np.ndarray:
+    """out[y, x] = mask[y + dy, x + dx], wrapped (periodic) or 0 beyond a free edge."""
+    if lattice.periodic:
+        return np.roll(mask, shift=(-dy, -dx), axis=(0, 1))
+    L = lattice.L
+    out = np.zeros_like(mask)
+    ys = slice(max(0, -dy), min(L, L - dy))
+    xs = slice(max(0, -dx), min(L, L - dx))
+    ys_src = slice(max(0, dy), min(L, L + dy))
+    xs_src = slice(max(0, dx), min(L, L + dx))
+    out[ys, xs] = mask[ys_src, xs_src]
+    return out
+
+
+def neighbour_counts(lattice: Lattice, grid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(nA, nB): the number of A and of B agents among the neighbours of every site."""
+    grid = check_grid(lattice, grid)
+    isA = (grid == 1).astype(np.int64)
+    isB = (grid == 2).astype(np.int64)
+    nA = np.zeros_like(isA)
+    nB = np.zeros_like(isB)
+    for dy, dx in zip(*lattice.offsets):
+        nA += _shifted(lattice, isA, int(dy), int(dx))
+        nB += _shifted(lattice, isB, int(dy), int(dx))
+    return nA, nB
+
+
+def interface_density(lattice: Lattice, grid: np.ndarray) -> float:
+    """Interface density x: the fraction of occupied neighbour pairs whose agents differ.
+
+    SPEC, "Lattice model". Pairs are unordered pairs of sites that are neighbours (Moore by
+    default), both occupied. NaN if there is no such pair.
+    """
+    grid = check_grid(lattice, grid)
+    nA, nB = neighbour_counts(lattice, grid)
+    isA, isB = grid == 1, grid == 2
+    unlike = (nB * isA).sum() + (nA * isB).sum()
+    occupied = ((nA + nB) * (isA | isB)).sum()
+    return float(unlike / occupied) if occupied else float("nan")
+
+
+def cluster_sizes(lattice: Lattice, grid: np.ndarray) -> np.ndarray:
+    """Sizes of the like-type 4-connected clusters (across the edges if periodic)."""
+    grid = check_grid(lattice, grid)
+    sizes: list[np.ndarray] = []
+    four = np.array([[0, 1, 0], [1, 1, 1], [0, 1, 0]])
+    for t in (1, 2):
+        labels, n = ndimage.label(grid == t, structure=four)
+        if n == 0:
+            continue
+        parent = np.arange(n + 1)
+
+        def find(a: int, parent: np.ndarray = parent) -> int:
+            while parent[a] != a:
+                parent[a] = parent[parent[a]]
+                a = parent[a]
+            return a
+
+        if lattice.periodic:
+            for u, v in zip(
+                np.concatenate([labels[:, -1], labels[-1, :]]),
+                np.concatenate([labels[:, 0], labels[0, :]]),
+            ):
+                if u and v:
+                    ru, rv = find(int(u)), find(int(v))
+                    if ru != rv:
+                        parent[ru] = rv
+        roots = np.array([find(int(k)) for k in range(n + 1)])
+        counts = np.bincount(roots[labels[labels > 0]], minlength=n + 1)
+        sizes.append(counts[counts > 0])
+    return np.concatenate(sizes) if sizes else np.zeros(0, dtype=np.int64)
+
+
+def segregation_coefficient(lattice: Lattice, grid: np.ndarray) -> float:
+    """Gauvin, Vannimenus and Nadal's segregation coefficient (SPEC, "Lattice model").
+
+    ``s = 2 sum_c n_c^2 / N_agents^2`` over like-type 4-connected clusters c, with
+    N_agents = L^2 (1 - rho) taken as the actual number of agents (it differs from
+    L^2 (1 - rho) only by the rounding of the initial city). s = 1 for two clusters of N/2,
+    about 2/N_agents when every agent is alone.
+    """
+    sizes = cluster_sizes(lattice, grid)
+    n_agents = sizes.sum()
+    if n_agents == 0:
+        return float("nan")
+    return float(2.0 * (sizes.astype(float) ** 2).sum() / float(n_agents) ** 2)
+
+
+def unhappy_fraction(lattice: Lattice, grid: np.ndarray) -> float:
+    """The fraction of agents the rule calls unsatisfied where they stand.
+
+    twin: T or more unlike neighbours (the agent would not move into its own site);
+    gauvin: unlike share of the occupied neighbours above T; classic: fewer like neighbours
+    than wanted (share or count).
+    """
+    grid = check_grid(lattice, grid)
+    nA, nB = neighbour_counts(lattice, grid)
+    table = lattice.happy_table
+    isA, isB = grid == 1, grid == 2
+    unhappy = (~table[nA[isA], nB[isA]].astype(bool)).sum()
+    unhappy += (~table[nB[isB], nA[isB]].astype(bool)).sum()
+    n = isA.sum() + isB.sum()
+    return float(unhappy / n) if n else float("nan")
+
+
+@dataclass(frozen=True)
+class AcceptableVacancies:
+    """Vacancies some agent of each type may move to (twin and gauvin rules).
+
+    The lattice analogue of SPEC's W_A, W_B (as counts of sites). The city is frozen, no move is
+    possible, iff both are 0.
+    """
+
+    A: int
+    B: int
+
+    @property
+    def frozen(self) -> bool:
+        return self.A == 0 and self.B == 0
+
+
+def acceptable_vacancies(lattice: Lattice, grid: np.ndarray) -> AcceptableVacancies:
+    """Count the vacancies acceptable to some A agent and to some B agent (brute force).
+
+    A vacancy j is acceptable to type X if some X agent i would move there: for gauvin a mover
+    next to j has one like neighbour fewer at j (its old site becomes vacant).
+    """
+    if lattice.scheme != "pairs":
+        raise SchellingError("acceptable vacancies are defined for rule='twin' and 'gauvin' only")
+    grid = check_grid(lattice, grid)
+    nA, nB = neighbour_counts(lattice, grid)
+    table = lattice.happy_table.astype(bool)
+    out = []
+    for mine, other, t in ((nA, nB, 1), (nB, nA, 2)):
+        NX = int((grid == t).sum())
+        vac = grid == 0
+        if NX == 0:
+            out.append(0)
+            continue
+        if not lattice.uses_like:
+            out.append(int(table[mine[vac], other[vac]].sum()))
+            continue
+        m, o = mine[vac], other[vac]
+        far = (m < NX) & table[m, o]
+        near = (m >= 1) & table[np.maximum(m - 1, 0), o]
+        out.append(int((far | near).sum()))
+    return AcceptableVacancies(A=out[0], B=out[1])
