@@ -42,7 +42,10 @@ def build_parser() -> Parsers:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``schelling`` console script."""
     parsers = build_parser()
-    args = parsers.top.parse_args(argv)
+    try:
+        args = parsers.top.parse_args(argv)
+    except SystemExit as exc:  # argparse: --help (0) or a usage error (2, one line)
+        return int(exc.code or 0)
     if not hasattr(args, "handler"):
         parsers.top.print_help(sys.stderr)
         return 2

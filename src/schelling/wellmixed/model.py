@@ -142,7 +142,7 @@ class WellMixed:
 
     # ---- mean-field theory (eq. 2) ---------------------------------------------------
     def mean_field(self, rho: float, **kwargs: Any) -> Trajectory:
-        """Integrate the master equation (eq. 2); see :func:`schelling.wellmixed.meanfield.integrate`."""
+        """Integrate the master equation (eq. 2); see :func:`.meanfield.integrate`."""
         from .meanfield import integrate
 
         return integrate(self, rho, **kwargs)

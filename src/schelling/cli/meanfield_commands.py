@@ -1,0 +1,182 @@
+"""Commands of Model A's mean field: meanfield, jamming, relaxation, phase-diagram."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+import numpy as np
+
+from ..errors import SchellingError
+from ._common import Parsers, positive_float, positive_int
+
+PAPER_RHO_C = 0.079615
+
+
+def _model(args: argparse.Namespace):
+    from ..wellmixed import WellMixed
+
+    return WellMixed(K=args.K, T=args.T)
+
+
+def _add_model(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--K", type=int, default=9, help="residences per patch (default 9)")
+    p.add_argument("--T", type=int, default=3, help="tolerance threshold (default 3)")
+
+
+def _add_integrator(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--method", choices=["adaptive", "euler"], default="adaptive",
+                   help="adaptive Dormand-Prince (default, converged) or forward Euler "
+                        "(the paper's scheme)")
+    p.add_argument("--dt", type=positive_float, default=0.01,
+                   help="Euler step (default 0.01)")
+
+
+def _meanfield(args: argparse.Namespace):
+    from ..wellmixed.meanfield import integrate
+    from ..wellmixed.steady import end_state
+
+    model = _model(args)
+    tr = integrate(model, args.rho, t_max=args.t_max, method=args.method, dt=args.dt,
+                   initial=args.initial)
+    if args.out:
+        tr.save(args.out)
+    slowest = None
+    if tr.outcome != "undecided":
+        slowest = end_state(tr).slowest_rate
+    payload = {"K": model.K, "T": model.T, "rho": tr.rho, "method": tr.method,
+               "dt": tr.dt, "initial": args.initial, "x_inf": tr.x_inf,
+               "x_pairs_inf": float(tr.x_pairs[-1]), "outcome": tr.outcome,
+               "t_settle": tr.t_settle, "t_end": tr.t_end, "W_A": float(tr.W_A[-1]),
+               "W_B": float(tr.W_B[-1]), "slowest_eigenvalue": slowest,
+               "conservation_error": tr.conservation_error, "R": tr.R, "out": args.out}
+    settle = ("did not settle" if math.isnan(tr.t_settle)
+              else f"settled at t = {tr.t_settle:.6g}")
+    lines = [
+        f"Model A mean field, K={model.K}, T={model.T}, rho={tr.rho:g} "
+        f"({tr.method}{f', dt={tr.dt:g}' if tr.dt else ''}, {args.initial} start)",
+        f"  outcome          {tr.outcome} ({settle})",
+        f"  x_inf            {tr.x_inf:.10g}   (pair-weighted {tr.x_pairs[-1]:.10g})",
+        f"  W_A, W_B         {tr.W_A[-1]:.3e}, {tr.W_B[-1]:.3e}",
+    ]
+    if slowest is not None:
+        lines.append(f"  slowest eigenvalue  {slowest:.6g}")
+    lines.append(f"  conservation error  {tr.conservation_error:.2e}")
+    if args.out:
+        lines.append(f"  trajectory saved to {args.out}")
+    return "\n".join(lines), payload
+
+
+def _jamming(args: argparse.Namespace):
+    from ..wellmixed.jamming import jamming_point
+
+    model = _model(args)
+    jp = jamming_point(model, tol=args.tol, method=args.method, dt=args.dt,
+                       eigen=not args.no_eigen)
+    payload = jp.to_dict()
+    if not jp.has_transition:
+        return (f"K={model.K}, T={model.T}: no jamming transition ({jp.note})", payload)
+    lo, hi = jp.bracket
+    lines = [
+        f"Jamming point of Model A's mean field, K={model.K}, T={model.T} "
+        f"({jp.method}{f', dt={jp.dt:g}' if jp.dt else ''})",
+        f"  rho_c (bisection)     {jp.rho_c:.10f} +- {jp.uncertainty:.1e}",
+        f"  bracket               [{lo:.10f}, {hi:.10f}]",
+    ]
+    if jp.eigenvalue is not None:
+        lines.append(f"  eigenvalue estimate   {jp.eigenvalue.rho_c:.10f} +- "
+                     f"{jp.eigenvalue.stderr:.1e}  (slowest eigenvalue^2 -> 0)")
+    if (model.K, model.T) == (9, 3):
+        lines.append(f"  paper (Euler)         {PAPER_RHO_C}")
+    lines.append(f"  integrations          {jp.integrations}")
+    return "\n".join(lines), payload
+
+
+def _relaxation(args: argparse.Namespace):
+    from ..wellmixed.jamming import relaxation_times
+
+    if not 0 < args.delta_min < args.delta_max:
+        raise SchellingError("need 0 < --delta-min < --delta-max")
+    if args.points < 2:
+        raise SchellingError("--points must be at least 2")
+    model = _model(args)
+    deltas = np.geomspace(args.delta_min, args.delta_max, args.points)
+    fit = relaxation_times(model, deltas, method=args.method, dt=args.dt, tol=args.tol)
+    payload = {"K": model.K, "T": model.T, "rho_c": fit.rho_c, "method": fit.method,
+               "exponent": fit.exponent, "exponent_stderr": fit.exponent_stderr,
+               "prefactor": fit.prefactor, "points": fit.points}
+    lines = [f"Relaxation time R = int (x - x_inf) dt, K={model.K}, T={model.T}, "
+             f"rho_c = {fit.rho_c:.10f}",
+             "  rho - rho_c        R"]
+    lines += [f"  {p['delta']:<12.4e}  {p['R']:.6g}" for p in fit.points]
+    lines.append(f"  fitted exponent  {fit.exponent:.4f} +- {fit.exponent_stderr:.4f} "
+                 f"(paper: -1/2)")
+    return "\n".join(lines), payload
+
+
+def _phase_diagram(args: argparse.Namespace):
+    from ..wellmixed.phase_diagram import phase_diagram
+
+    pdg = phase_diagram(args.K_max, tol=args.tol, method=args.method, dt=args.dt,
+                        workers=args.workers, store=args.store, K_min=args.K_min)
+    payload = {"K_max": args.K_max, "tol": args.tol, "method": args.method,
+               "store": args.store, "points": pdg.points}
+    lines = [f"Jamming point rho_c(K, T) of Model A's mean field (tol {args.tol:g}); "
+             f"'-' = no transition", "   K \\ T " + "".join(
+                 f"{T:>9d}" for T in range(1, args.K_max // 2 + 1))]
+    by_K: dict[int, dict[int, dict]] = {}
+    for p in pdg.points:
+        by_K.setdefault(p["K"], {})[p["T"]] = p
+    for K in sorted(by_K):
+        row = "".join(f"{by_K[K][T]['rho_c']:9.5f}" if by_K[K][T]["rho_c"] is not None
+                      else f"{'-':>9}" for T in sorted(by_K[K]))
+        lines.append(f"  {K:>3d}    {row}")
+    claim_fail = [p for p in pdg.points if 2 * p["T"] < p["K"] and not p["has_transition"]]
+    lines.append("  paper's claim (K >= 3, T < K/2 suffice): "
+                 + ("holds on this grid" if not claim_fail else
+                    "fails at " + ", ".join(f"(K={p['K']},T={p['T']})" for p in claim_fail)))
+    if args.store:
+        lines.append(f"  results kept in {args.store}")
+    return "\n".join(lines), payload
+
+
+def register(parsers: Parsers) -> None:
+    p = parsers.command("meanfield", "integrate Model A's master equation (eq. 2) to "
+                        "equilibrium or to a given time", _meanfield)
+    _add_model(p)
+    p.add_argument("--rho", type=float, required=True, help="vacancy density, 0 < rho < 1")
+    _add_integrator(p)
+    p.add_argument("--t-max", type=positive_float, default=None,
+                   help="stop at this time (default: run to equilibrium)")
+    p.add_argument("--initial", choices=["well-mixed", "segregated"], default="well-mixed")
+    p.add_argument("--out", default=None, help="save the trajectory to this netCDF file")
+
+    p = parsers.command("jamming", "the jamming point rho_c of Model A's mean field", _jamming)
+    _add_model(p)
+    _add_integrator(p)
+    p.add_argument("--tol", type=positive_float, default=1e-9,
+                   help="width of the final bisection bracket (default 1e-9)")
+    p.add_argument("--no-eigen", action="store_true",
+                   help="skip the eigenvalue-extrapolation estimate")
+
+    p = parsers.command("relaxation", "the relaxation time R(rho) just above rho_c "
+                        "and its power law (Fig. 3)", _relaxation)
+    _add_model(p)
+    _add_integrator(p)
+    p.add_argument("--delta-min", type=positive_float, default=1e-6)
+    p.add_argument("--delta-max", type=positive_float, default=1e-2)
+    p.add_argument("--points", type=positive_int, default=13)
+    p.add_argument("--tol", type=positive_float, default=1e-10,
+                   help="tolerance of the rho_c found first (default 1e-10)")
+
+    p = parsers.command("phase-diagram", "rho_c over (K, T) for 3 <= K <= K-max, "
+                        "1 <= T <= K/2", _phase_diagram)
+    p.add_argument("--K-max", type=positive_int, default=30)
+    p.add_argument("--K-min", type=positive_int, default=3)
+    p.add_argument("--tol", type=positive_float, default=1e-6)
+    _add_integrator(p)
+    p.add_argument("--workers", type=positive_int, default=None,
+                   help="worker processes (default: every core)")
+    p.add_argument("--store", default="phase-diagram.jsonl",
+                   help="JSON-lines file keeping finished points (default "
+                        "phase-diagram.jsonl); a rerun resumes from it")

@@ -1,0 +1,167 @@
+"""Compiled kernels for the master equation of Model A (eq. 2). Private: no numba in the API.
+
+The state vector ``y`` holds the n patch-state fractions F followed by one
+quadrature component, ``I(t) = integral of x dt``, integrated with the same steps
+(it gives the relaxation time R of eq. 3 without a separate quadrature).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def rhs(y, aK, bK, accA, accB, upA, upB, dnA, dnB, wx, out):
+    """dF/dt of eq. (2) with its primed sums reduced to four scalars; out[n] = x."""
+    n = aK.shape[0]
+    mA = 0.0
+    mB = 0.0
+    WA = 0.0
+    WB = 0.0
+    X = 0.0
+    for s in range(n):
+        f = y[s]
+        mA += aK[s] * f
+        mB += bK[s] * f
+        WA += accA[s] * f
+        WB += accB[s] * f
+        X += wx[s] * f
+        out[s] = 0.0
+    for s in range(n):
+        f = y[s]
+        if accA[s] > 0.0:  # an A agent arrives: (a, b, v) -> (a+1, b, v-1)
+            r = mA * accA[s] * f
+            out[s] -= r
+            out[upA[s]] += r
+        if accB[s] > 0.0:  # a B agent arrives: (a, b, v) -> (a, b+1, v-1)
+            r = mB * accB[s] * f
+            out[s] -= r
+            out[upB[s]] += r
+        if aK[s] > 0.0:  # an A agent leaves: (a, b, v) -> (a-1, b, v+1)
+            r = WA * aK[s] * f
+            out[s] -= r
+            out[dnA[s]] += r
+        if bK[s] > 0.0:  # a B agent leaves: (a, b, v) -> (a, b-1, v+1)
+            r = WB * bK[s] * f
+            out[s] -= r
+            out[dnB[s]] += r
+    out[n] = X
+
+
+# Dormand-Prince 5(4) coefficients
+_C2, _C3, _C4, _C5 = 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0
+_A21 = 1.0 / 5.0
+_A31, _A32 = 3.0 / 40.0, 9.0 / 40.0
+_A41, _A42, _A43 = 44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0
+_A51, _A52, _A53, _A54 = 19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0
+_A61, _A62, _A63, _A64, _A65 = (9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0,
+                                49.0 / 176.0, -5103.0 / 18656.0)
+_B1, _B3, _B4, _B5, _B6 = 35.0 / 384.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0
+# error coefficients: b - b_hat
+_E1 = 71.0 / 57600.0
+_E3 = -71.0 / 16695.0
+_E4 = 71.0 / 1920.0
+_E5 = -17253.0 / 339200.0
+_E6 = 22.0 / 525.0
+_E7 = -1.0 / 40.0
+
+
+@njit(cache=True)
+def dp5_advance(y, t, t_stop, h, rtol, atol, max_steps,
+                aK, bK, accA, accB, upA, upB, dnA, dnB, wx):
+    """Adaptive Dormand-Prince 5(4) from t towards t_stop (lands on it exactly).
+
+    The error of each component is weighed by ``atol + rtol * |y_i|`` and the
+    largest ratio must be <= 1: with a tiny ``atol`` every component, however
+    small, is integrated to relative accuracy ``rtol``. Advances ``y`` in place.
+    Returns (t, h, steps_taken, rejected, ok); ok = 0 if max_steps ran out
+    first, -1 if the step size underflowed.
+    """
+    m = y.shape[0]
+    k1 = np.empty(m)
+    k2 = np.empty(m)
+    k3 = np.empty(m)
+    k4 = np.empty(m)
+    k5 = np.empty(m)
+    k6 = np.empty(m)
+    k7 = np.empty(m)
+    tmp = np.empty(m)
+    ynew = np.empty(m)
+    rhs(y, aK, bK, accA, accB, upA, upB, dnA, dnB, wx, k1)
+    steps = 0
+    rejected = 0
+    while t < t_stop:
+        if steps >= max_steps:
+            return t, h, steps, rejected, 0
+        last = False
+        if t + h >= t_stop:
+            hh = t_stop - t
+            last = True
+        else:
+            hh = h
+        for i in range(m):
+            tmp[i] = y[i] + hh * _A21 * k1[i]
+        rhs(tmp, aK, bK, accA, accB, upA, upB, dnA, dnB, wx, k2)
+        for i in range(m):
+            tmp[i] = y[i] + hh * (_A31 * k1[i] + _A32 * k2[i])
+        rhs(tmp, aK, bK, accA, accB, upA, upB, dnA, dnB, wx, k3)
+        for i in range(m):
+            tmp[i] = y[i] + hh * (_A41 * k1[i] + _A42 * k2[i] + _A43 * k3[i])
+        rhs(tmp, aK, bK, accA, accB, upA, upB, dnA, dnB, wx, k4)
+        for i in range(m):
+            tmp[i] = y[i] + hh * (_A51 * k1[i] + _A52 * k2[i] + _A53 * k3[i] + _A54 * k4[i])
+        rhs(tmp, aK, bK, accA, accB, upA, upB, dnA, dnB, wx, k5)
+        for i in range(m):
+            tmp[i] = y[i] + hh * (_A61 * k1[i] + _A62 * k2[i] + _A63 * k3[i] + _A64 * k4[i]
+                                  + _A65 * k5[i])
+        rhs(tmp, aK, bK, accA, accB, upA, upB, dnA, dnB, wx, k6)
+        for i in range(m):
+            ynew[i] = y[i] + hh * (_B1 * k1[i] + _B3 * k3[i] + _B4 * k4[i] + _B5 * k5[i]
+                                   + _B6 * k6[i])
+        rhs(ynew, aK, bK, accA, accB, upA, upB, dnA, dnB, wx, k7)
+        err = 0.0
+        for i in range(m):
+            e = hh * (_E1 * k1[i] + _E3 * k3[i] + _E4 * k4[i] + _E5 * k5[i] + _E6 * k6[i]
+                      + _E7 * k7[i])
+            scale = atol + rtol * max(abs(y[i]), abs(ynew[i]))
+            r = abs(e) / scale
+            if r > err:
+                err = r
+        steps += 1
+        if err <= 1.0:
+            t = t_stop if last else t + hh
+            for i in range(m):
+                y[i] = ynew[i]
+                k1[i] = k7[i]
+            fac = 5.0 if err == 0.0 else min(5.0, max(0.2, 0.9 * err ** -0.2))
+            if not last or fac < 1.0:
+                h = hh * fac
+        else:
+            rejected += 1
+            h = hh * max(0.2, 0.9 * err ** -0.2)
+            if h < 1e-14 * max(1.0, abs(t)):
+                return t, h, steps, rejected, -1
+    return t, h, steps, rejected, 1
+
+
+@njit(cache=True)
+def euler_advance(y, t, n_steps, dt, aK, bK, accA, accB, upA, upB, dnA, dnB, wx):
+    """``n_steps`` forward-Euler steps of size ``dt`` (the paper's scheme), in place.
+
+    Returns the number of steps done; stops early (returning fewer) as soon as
+    a fraction F goes negative, which means ``dt`` is too large.
+    """
+    m = y.shape[0]
+    n = m - 1
+    k = np.empty(m)
+    for step in range(n_steps):
+        rhs(y, aK, bK, accA, accB, upA, upB, dnA, dnB, wx, k)
+        neg = False
+        for i in range(m):
+            y[i] += dt * k[i]
+            if i < n and y[i] < 0.0:
+                neg = True
+        if neg:
+            return step + 1
+    return n_steps

@@ -1,0 +1,121 @@
+"""The phase diagram of Model A: rho_c over (K, T), beyond the paper.
+
+The paper claims (section II) that K >= 3 and T < K/2 suffice for a jamming
+transition. :func:`phase_diagram` computes rho_c for every 3 <= K <= K_max and
+1 <= T <= K/2 (the claim's edge T = K/2 included) in parallel worker processes.
+Each finished point is appended at once to a JSON-lines store, so an interrupted
+run loses nothing and a rerun skips what is done.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Iterable
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import xarray as xr
+
+from .. import __version__
+from ..errors import SchellingError
+from ..progress import bar
+from .jamming import jamming_point
+from .model import WellMixed
+
+
+def grid(K_max: int, K_min: int = 3) -> list[tuple[int, int]]:
+    """All (K, T) with K_min <= K <= K_max and 1 <= T <= K/2."""
+    if K_max < K_min:
+        raise SchellingError(f"K-max must be at least {K_min}; got {K_max}")
+    return [(K, T) for K in range(K_min, K_max + 1) for T in range(1, K // 2 + 1)]
+
+
+def _point(K: int, T: int, tol: float, method: str, dt: float) -> dict[str, Any]:
+    jp = jamming_point(WellMixed(K, T), tol=tol, method=method, dt=dt, eigen=False,
+                       progress=False)
+    return {"K": K, "T": T, "rho_c": jp.rho_c, "has_transition": jp.has_transition,
+            "bracket": list(jp.bracket) if jp.bracket else None, "note": jp.note,
+            "tol": tol, "method": method, "dt": dt if method == "euler" else None,
+            "schelling_version": __version__}
+
+
+def _settings_key(p: dict[str, Any]) -> tuple:
+    return (p["K"], p["T"], p["tol"], p["method"], p.get("dt"))
+
+
+def read_store(path: Path) -> list[dict[str, Any]]:
+    """The points already in a store (a torn last line from a kill is ignored)."""
+    if not path.exists():
+        return []
+    out = []
+    for line in path.read_text().splitlines():
+        try:
+            out.append(json.loads(line))
+        except json.JSONDecodeError:
+            continue
+    return out
+
+
+@dataclass(frozen=True)
+class PhaseDiagram:
+    points: list[dict[str, Any]]
+    store: Path | None
+
+    def to_xarray(self) -> xr.Dataset:
+        import numpy as np
+
+        Ks = sorted({p["K"] for p in self.points})
+        Ts = sorted({p["T"] for p in self.points})
+        rc = np.full((len(Ks), len(Ts)), np.nan)
+        for p in self.points:
+            if p["rho_c"] is not None:
+                rc[Ks.index(p["K"]), Ts.index(p["T"])] = p["rho_c"]
+        return xr.Dataset({"rho_c": (("K", "T"), rc)}, coords={"K": Ks, "T": Ts},
+                          attrs={"schelling_version": __version__})
+
+
+def phase_diagram(K_max: int = 30, *, tol: float = 1e-6, method: str = "adaptive",
+                  dt: float = 0.01, workers: int | None = None, store: str | os.PathLike | None
+                  = None, K_min: int = 3, progress: bool | None = None,
+                  points: Iterable[tuple[int, int]] | None = None) -> PhaseDiagram:
+    """rho_c(K, T) over the grid, in ``workers`` processes (default: every core).
+
+    ``store``: a JSON-lines file; points already there (same tol and method) are
+    reused, new ones are appended as they finish.
+    """
+    todo = list(points) if points is not None else grid(K_max, K_min)
+    for K, T in todo:
+        WellMixed(K, T)  # validate early
+    path = Path(store) if store is not None else None
+    done: dict[tuple, dict[str, Any]] = {}
+    if path is not None:
+        for p in read_store(path):
+            done[_settings_key(p)] = p
+    dt_key = dt if method == "euler" else None
+    results = {(K, T): done[(K, T, tol, method, dt_key)] for K, T in todo
+               if (K, T, tol, method, dt_key) in done}
+    pending = [kt for kt in todo if kt not in results]
+    # big K first: they take longest
+    pending.sort(key=lambda kt: -kt[0])
+    workers = workers or os.cpu_count() or 1
+    with bar(total=len(todo), desc="phase diagram", enabled=progress, unit="point") as pbar:
+        pbar.update(len(results))
+        if pending:
+            with ProcessPoolExecutor(max_workers=min(workers, len(pending))) as pool:
+                futures = {pool.submit(_point, K, T, tol, method, dt): (K, T)
+                           for K, T in pending}
+                for fut in as_completed(futures):
+                    p = fut.result()
+                    results[(p["K"], p["T"])] = p
+                    if path is not None:
+                        path.parent.mkdir(parents=True, exist_ok=True)
+                        with path.open("a") as fh:
+                            fh.write(json.dumps(p) + "\n")
+                            fh.flush()
+                            os.fsync(fh.fileno())
+                    pbar.update(1)
+    ordered = [results[kt] for kt in todo]
+    return PhaseDiagram(points=ordered, store=path)
