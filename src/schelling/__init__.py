@@ -13,12 +13,23 @@ from __future__ import annotations
 __version__ = "0.1.0"
 
 from .errors import SchellingError
-from .results import load, read_provenance, save
-from .wellmixed import WellMixed
+from .lattice import Lattice, LatticeEnsemble
+from .results import Ensemble, load, read_provenance, save
+from .ring import Ring, RingEnsemble, RingTrajectory
+from .wellmixed import JammingPoint, Trajectory, WellMixed, WellMixedEnsemble
 
 __all__ = [
+    "Ensemble",
+    "JammingPoint",
+    "Lattice",
+    "LatticeEnsemble",
+    "Ring",
+    "RingEnsemble",
+    "RingTrajectory",
     "SchellingError",
+    "Trajectory",
     "WellMixed",
+    "WellMixedEnsemble",
     "__version__",
     "load",
     "read_provenance",

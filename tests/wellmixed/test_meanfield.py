@@ -6,12 +6,13 @@ import pytest
 from schelling import SchellingError, WellMixed
 from schelling.wellmixed import _meanfield_kernels as kern
 from schelling.wellmixed.meanfield import (
+    _system,
     conserved_eigenvalues,
     evolution_rate,
     integrate,
     jacobian,
     jammed_growth_rate,
-    operators,
+    mirror,
     segregated_state,
     well_mixed_state,
 )
@@ -64,14 +65,34 @@ def test_rate_matches_a_brute_force_sum_over_partner_states():
     np.testing.assert_allclose(evolution_rate(model, F), out, atol=1e-15)
 
 
-def test_compiled_rate_equals_numpy_rate():
-    op = operators(MODEL)
-    F = random_state(MODEL, 7)
-    y = np.append(F, 0.0)
+@pytest.mark.parametrize("K,T", [(9, 3), (4, 1), (11, 5)])
+def test_compiled_rate_equals_numpy_rate_on_states_and_on_mirror_orbits(K, T):
+    model = WellMixed(K, T)
+    F = random_state(model, 7)
+    full = _system(model, False)
+    y = np.append(full.reduce(F), 0.0)
     out = np.empty_like(y)
-    kern.rhs(y, *op.kernel_args(), out)
-    np.testing.assert_allclose(out[:-1], evolution_rate(MODEL, F), atol=1e-16)
-    assert out[-1] == pytest.approx(interface_density(MODEL, F), abs=1e-15)
+    kern.rhs(y, *full.args, out)
+    np.testing.assert_allclose(out[:-1], evolution_rate(model, F), atol=1e-16)
+    assert out[-1] == pytest.approx(interface_density(model, F), abs=1e-15)
+    # an A/B-symmetric state, integrated on the orbits {(a,b), (b,a)}
+    Fs = 0.5 * (F + F[mirror(model)])
+    sym = _system(model, True)
+    assert len(sym.rep_state) == int(np.sum(model.states.a >= model.states.b))
+    ys = np.append(sym.reduce(Fs), 0.0)
+    outs = np.empty_like(ys)
+    kern.rhs(ys, *sym.args, outs)
+    np.testing.assert_allclose(sym.expand(outs[:-1]), evolution_rate(model, Fs), atol=1e-16)
+    assert outs[-1] == pytest.approx(interface_density(model, Fs), abs=1e-15)
+
+
+def test_symmetric_integration_equals_the_full_one():
+    t = np.array([0.0, 10.0, 300.0, 3000.0])
+    a = integrate(MODEL, 0.0797, t_max=3000.0, t_eval=t, symmetric=True)
+    b = integrate(MODEL, 0.0797, t_max=3000.0, t_eval=t, symmetric=False)
+    np.testing.assert_allclose(a.F, b.F, rtol=1e-7, atol=1e-14)
+    with pytest.raises(SchellingError, match="symmetric"):
+        integrate(MODEL, 0.1, t_max=1.0, initial=random_state(MODEL, 1), symmetric=True)
 
 
 @pytest.mark.parametrize("K,T", [(9, 3), (6, 1), (10, 5)])

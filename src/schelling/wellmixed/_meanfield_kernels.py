@@ -1,6 +1,7 @@
 """Compiled kernels for the master equation of Model A (eq. 2). Private: no numba in the API.
 
-The state vector ``y`` holds the n patch-state fractions F followed by one
+The state vector ``y`` holds the m components of F (the n patch-state fractions, or
+one value per orbit {(a, b), (b, a)} when F is A/B symmetric) followed by one
 quadrature component, ``I(t) = integral of x dt``, integrated with the same steps
 (it gives the relaxation time R of eq. 3 without a separate quadrature).
 """
@@ -12,41 +13,35 @@ from numba import njit
 
 
 @njit(cache=True)
-def rhs(y, aK, bK, accA, accB, upA, upB, dnA, dnB, wx, out):
-    """dF/dt of eq. (2) with its primed sums reduced to four scalars; out[n] = x."""
-    n = aK.shape[0]
-    mA = 0.0
-    mB = 0.0
-    WA = 0.0
-    WB = 0.0
+def rhs(y, scal_w, exit_w, in_ptr, in_src, in_type, in_w, wx, out):
+    """dF/dt of eq. (2) on m components (patch states, or A/B-mirror orbits of them).
+
+    The four scalars of eq. (2), ``c = (m_A, m_B, W_A, W_B)``, are ``c_j = sum_i
+    scal_w[j, i] y[i]``. Component i loses at rate ``sum_j exit_w[j, i] c_j`` and gains
+    ``c_type * w * y[src]`` from each of its inflows (CSR lists ``in_ptr``). ``out[m]``
+    receives x = sum_i wx[i] y[i], so that y[m] integrates x.
+    """
+    m = wx.shape[0]
+    c0 = 0.0
+    c1 = 0.0
+    c2 = 0.0
+    c3 = 0.0
     X = 0.0
-    for s in range(n):
-        f = y[s]
-        mA += aK[s] * f
-        mB += bK[s] * f
-        WA += accA[s] * f
-        WB += accB[s] * f
-        X += wx[s] * f
-        out[s] = 0.0
-    for s in range(n):
-        f = y[s]
-        if accA[s] > 0.0:  # an A agent arrives: (a, b, v) -> (a+1, b, v-1)
-            r = mA * accA[s] * f
-            out[s] -= r
-            out[upA[s]] += r
-        if accB[s] > 0.0:  # a B agent arrives: (a, b, v) -> (a, b+1, v-1)
-            r = mB * accB[s] * f
-            out[s] -= r
-            out[upB[s]] += r
-        if aK[s] > 0.0:  # an A agent leaves: (a, b, v) -> (a-1, b, v+1)
-            r = WA * aK[s] * f
-            out[s] -= r
-            out[dnA[s]] += r
-        if bK[s] > 0.0:  # a B agent leaves: (a, b, v) -> (a, b-1, v+1)
-            r = WB * bK[s] * f
-            out[s] -= r
-            out[dnB[s]] += r
-    out[n] = X
+    for i in range(m):
+        f = y[i]
+        c0 += scal_w[0, i] * f
+        c1 += scal_w[1, i] * f
+        c2 += scal_w[2, i] * f
+        c3 += scal_w[3, i] * f
+        X += wx[i] * f
+    c = (c0, c1, c2, c3)
+    for i in range(m):
+        acc = -(exit_w[0, i] * c0 + exit_w[1, i] * c1 + exit_w[2, i] * c2
+                + exit_w[3, i] * c3) * y[i]
+        for k in range(in_ptr[i], in_ptr[i + 1]):
+            acc += c[in_type[k]] * in_w[k] * y[in_src[k]]
+        out[i] = acc
+    out[m] = X
 
 
 # Dormand-Prince 5(4) coefficients
@@ -69,7 +64,7 @@ _E7 = -1.0 / 40.0
 
 @njit(cache=True)
 def dp5_advance(y, t, t_stop, h, rtol, atol, max_steps,
-                aK, bK, accA, accB, upA, upB, dnA, dnB, wx):
+                scal_w, exit_w, in_ptr, in_src, in_type, in_w, wx):
     """Adaptive Dormand-Prince 5(4) from t towards t_stop (lands on it exactly).
 
     The error of each component is weighed by ``atol + rtol * |y_i|`` and the
@@ -88,7 +83,7 @@ def dp5_advance(y, t, t_stop, h, rtol, atol, max_steps,
     k7 = np.empty(m)
     tmp = np.empty(m)
     ynew = np.empty(m)
-    rhs(y, aK, bK, accA, accB, upA, upB, dnA, dnB, wx, k1)
+    rhs(y, scal_w, exit_w, in_ptr, in_src, in_type, in_w, wx, k1)
     steps = 0
     rejected = 0
     while t < t_stop:
@@ -102,24 +97,24 @@ def dp5_advance(y, t, t_stop, h, rtol, atol, max_steps,
             hh = h
         for i in range(m):
             tmp[i] = y[i] + hh * _A21 * k1[i]
-        rhs(tmp, aK, bK, accA, accB, upA, upB, dnA, dnB, wx, k2)
+        rhs(tmp, scal_w, exit_w, in_ptr, in_src, in_type, in_w, wx, k2)
         for i in range(m):
             tmp[i] = y[i] + hh * (_A31 * k1[i] + _A32 * k2[i])
-        rhs(tmp, aK, bK, accA, accB, upA, upB, dnA, dnB, wx, k3)
+        rhs(tmp, scal_w, exit_w, in_ptr, in_src, in_type, in_w, wx, k3)
         for i in range(m):
             tmp[i] = y[i] + hh * (_A41 * k1[i] + _A42 * k2[i] + _A43 * k3[i])
-        rhs(tmp, aK, bK, accA, accB, upA, upB, dnA, dnB, wx, k4)
+        rhs(tmp, scal_w, exit_w, in_ptr, in_src, in_type, in_w, wx, k4)
         for i in range(m):
             tmp[i] = y[i] + hh * (_A51 * k1[i] + _A52 * k2[i] + _A53 * k3[i] + _A54 * k4[i])
-        rhs(tmp, aK, bK, accA, accB, upA, upB, dnA, dnB, wx, k5)
+        rhs(tmp, scal_w, exit_w, in_ptr, in_src, in_type, in_w, wx, k5)
         for i in range(m):
             tmp[i] = y[i] + hh * (_A61 * k1[i] + _A62 * k2[i] + _A63 * k3[i] + _A64 * k4[i]
                                   + _A65 * k5[i])
-        rhs(tmp, aK, bK, accA, accB, upA, upB, dnA, dnB, wx, k6)
+        rhs(tmp, scal_w, exit_w, in_ptr, in_src, in_type, in_w, wx, k6)
         for i in range(m):
             ynew[i] = y[i] + hh * (_B1 * k1[i] + _B3 * k3[i] + _B4 * k4[i] + _B5 * k5[i]
                                    + _B6 * k6[i])
-        rhs(ynew, aK, bK, accA, accB, upA, upB, dnA, dnB, wx, k7)
+        rhs(ynew, scal_w, exit_w, in_ptr, in_src, in_type, in_w, wx, k7)
         err = 0.0
         for i in range(m):
             e = hh * (_E1 * k1[i] + _E3 * k3[i] + _E4 * k4[i] + _E5 * k5[i] + _E6 * k6[i]
@@ -146,7 +141,7 @@ def dp5_advance(y, t, t_stop, h, rtol, atol, max_steps,
 
 
 @njit(cache=True)
-def euler_advance(y, t, n_steps, dt, aK, bK, accA, accB, upA, upB, dnA, dnB, wx):
+def euler_advance(y, t, n_steps, dt, scal_w, exit_w, in_ptr, in_src, in_type, in_w, wx):
     """``n_steps`` forward-Euler steps of size ``dt`` (the paper's scheme), in place.
 
     Returns the number of steps done; stops early (returning fewer) as soon as
@@ -156,7 +151,7 @@ def euler_advance(y, t, n_steps, dt, aK, bK, accA, accB, upA, upB, dnA, dnB, wx)
     n = m - 1
     k = np.empty(m)
     for step in range(n_steps):
-        rhs(y, aK, bK, accA, accB, upA, upB, dnA, dnB, wx, k)
+        rhs(y, scal_w, exit_w, in_ptr, in_src, in_type, in_w, wx, k)
         neg = False
         for i in range(m):
             y[i] += dt * k[i]

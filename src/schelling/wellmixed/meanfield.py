@@ -68,10 +68,6 @@ class _Operators:
     active: np.ndarray  # states holding a vacancy that some agent accepts
     conserved_basis: np.ndarray = field(repr=False)  # orthonormal basis of the conserved subspace
 
-    def kernel_args(self) -> tuple[np.ndarray, ...]:
-        return (self.aK, self.bK, self.accA, self.accB, self.upA, self.upB, self.dnA, self.dnB,
-                self.wx)
-
 
 @lru_cache(maxsize=64)
 def operators(model: WellMixed) -> _Operators:
@@ -96,6 +92,84 @@ def operators(model: WellMixed) -> _Operators:
         wx=patch_interface_weights(model), active=np.flatnonzero((accA > 0) | (accB > 0)),
         conserved_basis=null_space(constraints),
     )
+
+
+@dataclass(frozen=True)
+class _System:
+    """Eq. (2) as the compiled kernels take it, on the states or on their A/B orbits.
+
+    The dynamics maps an A/B-symmetric F (F[a,b,v] = F[b,a,v]) to a symmetric F, so
+    from a symmetric start it is integrated exactly on the orbits {(a,b), (b,a)}:
+    about half the components, half the cost.
+    """
+
+    symmetric: bool
+    rep_state: np.ndarray  # component -> its representative state (a >= b when symmetric)
+    comp_of_state: np.ndarray  # state -> component
+    args: tuple
+
+    def reduce(self, F: np.ndarray) -> np.ndarray:
+        return F[self.rep_state]
+
+    def expand(self, G: np.ndarray) -> np.ndarray:
+        return G[self.comp_of_state]
+
+
+def mirror(model: WellMixed) -> np.ndarray:
+    """The state index of (b, a, v) for each state (a, b, v)."""
+    S = model.states
+    return S.index[S.b, S.a]
+
+
+def is_symmetric(model: WellMixed, F: np.ndarray) -> bool:
+    """Exactly A/B symmetric: F[a,b,v] == F[b,a,v] for every state."""
+    return bool(np.array_equal(F, F[mirror(model)]))
+
+
+@lru_cache(maxsize=64)
+def _system(model: WellMixed, symmetric: bool) -> _System:
+    S = model.states
+    op = operators(model)
+    n = len(S)
+    if symmetric:
+        rep = np.flatnonzero(S.a >= S.b)
+        comp_of_rep = {int(s): i for i, s in enumerate(rep)}
+        sw = mirror(model)
+        comp = np.array([comp_of_rep[s] if S.a[s] >= S.b[s] else comp_of_rep[int(sw[s])]
+                         for s in range(n)], dtype=np.int64)
+    else:
+        rep = np.arange(n)
+        comp = np.arange(n)
+    m = len(rep)
+    per_state = (op.aK, op.bK, op.accA, op.accB)
+    scal_w = np.zeros((4, m))
+    wxc = np.zeros(m)
+    for s in range(n):
+        for j in range(4):
+            scal_w[j, comp[s]] += per_state[j][s]
+        wxc[comp[s]] += op.wx[s]
+    exit_w = np.array([[op.accA[r], op.accB[r], op.aK[r], op.bK[r]] for r in rep]).T.copy()
+    ptr, src, typ, w = [0], [], [], []
+    for r in rep:
+        a, b = int(S.a[r]), int(S.b[r])
+        v = model.K - a - b
+        inflows = []
+        if a >= 1:  # an A arrived in (a-1, b, v+1)
+            inflows.append((S.index[a - 1, b], 0, op.accA))
+        if b >= 1:  # a B arrived in (a, b-1, v+1)
+            inflows.append((S.index[a, b - 1], 1, op.accB))
+        if v >= 1:  # an A left (a+1, b, v-1); a B left (a, b+1, v-1)
+            inflows.append((S.index[a + 1, b], 2, op.aK))
+            inflows.append((S.index[a, b + 1], 3, op.bK))
+        for s_from, kind, weights in inflows:
+            if weights[s_from] > 0:
+                src.append(comp[s_from])
+                typ.append(kind)
+                w.append(weights[s_from])
+        ptr.append(len(src))
+    args = (scal_w, exit_w, np.array(ptr, dtype=np.int64), np.array(src, dtype=np.int64),
+            np.array(typ, dtype=np.int64), np.array(w, dtype=float), wxc)
+    return _System(symmetric=symmetric, rep_state=rep, comp_of_state=comp, args=args)
 
 
 def _generator(n: int, source: np.ndarray, target: np.ndarray, rate: np.ndarray) -> np.ndarray:
@@ -208,6 +282,7 @@ def well_mixed_state(model: WellMixed, rho: float) -> np.ndarray:
     log_f = (gammaln(model.K + 1) - gammaln(S.a + 1) - gammaln(S.b + 1) - gammaln(S.v + 1)
              + (S.a + S.b) * math.log(p) + S.v * math.log(rho))
     F = np.exp(log_f)
+    F = 0.5 * (F + F[mirror(model)])  # exactly A/B symmetric despite rounding
     return F / F.sum()
 
 
@@ -319,10 +394,9 @@ class Trajectory:
         save(self.to_xarray(), path)
 
 
-def _settled(model: WellMixed, y: np.ndarray, rate_norm: float) -> Outcome | None:
+def _settled(model: WellMixed, F: np.ndarray, rate_norm: float) -> Outcome | None:
     """The documented settling criterion (see :func:`integrate`)."""
     op = operators(model)
-    F = y[:-1]
     W = op.accA @ F + op.accB @ F
     if W < SEG_W_MIN:
         if W > JAM_W_TOL:
@@ -355,6 +429,7 @@ def integrate(
     stop_when_settled: bool | None = None,
     t_limit: float = DEFAULT_T_LIMIT,
     record: bool = True,
+    symmetric: bool | None = None,
 ) -> Trajectory:
     """Integrate the master equation (eq. 2) of Model A.
 
@@ -373,6 +448,8 @@ def integrate(
     initial : ``"well-mixed"`` (multinomial, the paper's start), ``"segregated"``, or
         an array of fractions.
     stop_when_settled : stop at equilibrium (default: when ``t_max`` is None).
+    symmetric : integrate on the A/B orbits (exact for an A/B-symmetric start, twice as
+        fast); ``None`` (default) does so whenever the initial state is symmetric.
 
     Settling criterion (checked after every recorded point and every 2000 steps):
     with ``W = W_A + W_B`` (the density of acceptable vacancies),
@@ -410,10 +487,15 @@ def integrate(
         if times[-1] > horizon:
             raise SchellingError(f"t_eval reaches t={times[-1]} beyond t_max={horizon}")
     op = operators(model)
-    args = op.kernel_args()
-    n = model.n_states
+    if symmetric is None:
+        symmetric = is_symmetric(model, F0)
+    elif symmetric and not is_symmetric(model, F0):
+        raise SchellingError("symmetric=True needs an A/B-symmetric initial state")
+    system = _system(model, bool(symmetric))
+    args = system.args
+    n = len(system.rep_state)
     y = np.zeros(n + 1)
-    y[:n] = F0
+    y[:n] = system.reduce(F0)
     conserved0 = np.array([F0.sum(), op.aK @ F0, op.bK @ F0])
 
     rec_t: list[float] = []
@@ -435,7 +517,7 @@ def integrate(
         if target <= t:
             if target in record_set:
                 rec_t.append(t)
-                rec_F.append(y[:n].copy())
+                rec_F.append(system.expand(y[:n]))
             ti += 1
             continue
         if method == "adaptive":
@@ -453,7 +535,7 @@ def integrate(
             done = kern.euler_advance(y, t, todo, dt, *args)
             steps += done
             t = t + done * dt
-            if np.any(y[:n] < 0):
+            if np.any(y[:n] < 0):  # the kernel stopped at the first negative F
                 raise SchellingError(
                     f"the Euler step dt={dt} is too large: F went negative at t={t:.6g}; "
                     f"use a smaller dt (dt <= 0.1 is safe for K={model.K})"
@@ -462,19 +544,19 @@ def integrate(
                 t = target  # land exactly on the grid point
         if stop_when_settled:
             kern.rhs(y, *args, k)
-            verdict = _settled(model, y, float(np.max(np.abs(k[:n]))))
+            verdict = _settled(model, system.expand(y[:n]), float(np.max(np.abs(k[:n]))))
             if verdict is not None:
                 outcome, t_settle = verdict, t
                 rec_t.append(t)
-                rec_F.append(y[:n].copy())
+                rec_F.append(system.expand(y[:n]))
                 break
-    F_end = y[:n].copy()
+    F_end = system.expand(y[:n])
     if not rec_t or rec_t[-1] != t:
         rec_t.append(t)
         rec_F.append(F_end.copy())
     if outcome == "undecided" and not stop_when_settled:
         kern.rhs(y, *args, k)
-        verdict = _settled(model, y, float(np.max(np.abs(k[:n]))))
+        verdict = _settled(model, F_end, float(np.max(np.abs(k[:n]))))
         outcome = verdict or "undecided"
     F_rec = np.array(rec_F)
     from .observables import interface_density
