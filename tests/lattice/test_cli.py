@@ -63,11 +63,11 @@ def test_bad_input_exits_2_with_one_line(capsys, extra, message):
 
 
 def test_unknown_rule_is_refused(capsys):
-    with pytest.raises(SystemExit) as info:
-        main(["simulate", "lattice", "--L", "10", "--rho", "0.2", "--t-max", "5",
-              "--rule", "netlogo"])
-    assert info.value.code == 2
-    assert "invalid choice" in capsys.readouterr().err
+    code = main(["simulate", "lattice", "--L", "10", "--rho", "0.2", "--t-max", "5",
+                 "--rule", "netlogo"])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "invalid choice" in err and err.count("\n") == 1
 
 
 def test_animate_lattice_writes_a_gif(capsys, tmp_path):
