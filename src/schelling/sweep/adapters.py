@@ -1,0 +1,257 @@
+"""The package's models as sweep task kinds.
+
+Each adapter runs one task (one parameter point, one replicate) and returns
+``{"scalars": ..., "series": ...}``. Stochastic adapters run a single replicate
+with the task's seed (``replicates=1, seed=task seed``), so a task is the same
+computation whoever runs it. Models are imported inside the adapters: the
+registry loads without them, and a model's failure only fails its own tasks.
+
+Kinds:
+
+- ``wellmixed.meanfield``: Model A, eq. (2) of the paper, by
+  :meth:`schelling.WellMixed.mean_field` (deterministic).
+- ``wellmixed.simulate``: Model A, exact stochastic simulation,
+  :meth:`schelling.WellMixed.simulate`.
+- ``lattice.simulate``: the lattice model (SPEC "Lattice model"),
+  :meth:`schelling.lattice.Lattice.simulate`.
+- ``ring.simulate``: Model B, :meth:`schelling.ring.Ring.simulate`.
+- ``ring.meanfield``: Model B, eq. (4), :meth:`schelling.ring.Ring.mean_field`
+  from the homogeneous state with an alternating perturbation of size
+  ``epsilon`` (the paper's Fig. 4 start; deterministic), with the linear growth
+  rate of eq. (5) as a scalar.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from .tasks import Number, Param, register_kind
+
+
+def _grid_up_to(times: list[float] | None, t_max: float | None) -> np.ndarray | None:
+    """The sweep's time grid, cut at t_max (the model records within [0, t_max])."""
+    if times is None:
+        return None
+    t = np.asarray(times, dtype=float)
+    if t_max is not None:
+        t = t[t <= t_max * (1 + 1e-12)]
+    return t if t.size else None
+
+
+def _final(x: Any) -> float:
+    x = np.asarray(x, dtype=float)
+    return float(x[-1]) if x.size else math.nan
+
+
+# ---- Model A: mean field ----------------------------------------------------------------
+
+
+def _wellmixed_check(p: dict[str, Any]) -> None:
+    from ..wellmixed import WellMixed
+    from ..wellmixed.model import check_rho
+
+    WellMixed(p["K"], p["T"])
+    check_rho(p["rho"])
+
+
+def wellmixed_meanfield(params: dict[str, Any], seed: int | None, *,
+                        times: list[float] | None = None) -> dict[str, Any]:
+    """Eq. (2): x(t), x_inf, the outcome (jammed/segregated/undecided), t_settle, R."""
+    from ..wellmixed import WellMixed
+
+    p = params
+    kwargs: dict[str, Any] = {"t_max": p["t_max"], "method": p["method"], "dt": p["dt"],
+                              "initial": p["initial"]}
+    t_eval = _grid_up_to(times, p["t_max"])
+    if t_eval is not None:
+        kwargs["t_eval"] = t_eval
+    traj = WellMixed(p["K"], p["T"]).mean_field(p["rho"], **kwargs)
+    t, x = np.asarray(traj.t, dtype=float), np.asarray(traj.x, dtype=float)
+    if t_eval is not None and len(t) < len(t_eval) and traj.outcome != "undecided":
+        # the run stopped once settled: x stays at x_inf from then on
+        x = np.concatenate([x, np.full(len(t_eval) - len(t), traj.x_inf)])
+        t = t_eval
+    return {
+        "scalars": {"x_inf": traj.x_inf, "outcome": str(traj.outcome),
+                    "t_settle": float(traj.t_settle), "t_end": float(traj.t_end),
+                    "R": traj.R if traj.outcome != "undecided" else math.nan,
+                    "growth_rate": float(traj.growth_rate), "steps": int(traj.steps)},
+        "series": {"t": t, "x": x},
+    }
+
+
+register_kind(
+    "wellmixed.meanfield", wellmixed_meanfield, stochastic=False, takes_times=True,
+    params={"K": Param(int, 9), "T": Param(int, 3), "rho": Param(float),
+            "t_max": Param(float, None, "None: to equilibrium"),
+            "method": Param(str, "adaptive"), "dt": Param(float, 0.01),
+            "initial": Param(str, "well-mixed")},
+    check=_wellmixed_check,
+    description="Model A mean field, eq. (2): x_inf, outcome, t_settle, R; series x(t)",
+)
+
+
+# ---- Model A: stochastic simulation ----------------------------------------------------------
+
+
+def wellmixed_simulate(params: dict[str, Any], seed: int | None, *,
+                       times: list[float] | None = None) -> dict[str, Any]:
+    """One replicate of Model A with N patches: x(t), x at t_max, the unjamming time."""
+    from ..wellmixed import WellMixed
+
+    p = params
+    kwargs: dict[str, Any] = {"engine": p["engine"], "jam_threshold": p["jam_threshold"]}
+    t_eval = _grid_up_to(times, p["t_max"])
+    if t_eval is not None:
+        kwargs["t_eval"] = t_eval
+    elif p["record_every"] is not None:
+        kwargs["record_every"] = p["record_every"]
+    ens = WellMixed(p["K"], p["T"]).simulate(N=p["N"], rho=p["rho"], t_max=p["t_max"],
+                                             replicates=1, seed=seed, **kwargs)
+    ds = ens.to_xarray()
+    x = ds["x"].values[0]
+    scalars: dict[str, Any] = {"x_final": _final(x),
+                               "unjamming_time": float(ds["unjamming_time"].values[0]),
+                               "rho_effective": float(ds.attrs["rho_effective"])}
+    if "moves" in ds:
+        scalars["moves"] = int(ds["moves"].values[0])
+    return {"scalars": scalars, "series": {"t": ds["t"].values, "x": x}}
+
+
+def _wellmixed_sim_check(p: dict[str, Any]) -> None:
+    from ..errors import SchellingError
+
+    _wellmixed_check(p)
+    if p["N"] < 1:
+        raise SchellingError(f"N (the number of patches) must be positive; got N={p['N']}")
+    if not p["t_max"] > 0:
+        raise SchellingError(f"t_max must be positive; got t_max={p['t_max']}")
+
+
+register_kind(
+    "wellmixed.simulate", wellmixed_simulate, stochastic=True, takes_times=True,
+    params={"K": Param(int, 9), "T": Param(int, 3), "N": Param(int), "rho": Param(float),
+            "t_max": Param(float), "engine": Param(str, "rejection-free"),
+            "record_every": Param(float, None), "jam_threshold": Param(float, 0.25)},
+    check=_wellmixed_sim_check,
+    description="Model A simulation (one replicate per task): x_final, unjamming_time; "
+                "series x(t)",
+)
+
+
+# ---- the lattice model ---------------------------------------------------------------------
+
+
+def _lattice(p: dict[str, Any]) -> Any:
+    from ..lattice import Lattice
+
+    kw = {k: p[k] for k in ("rule", "boundary", "neighbourhood", "radius", "wanted_share",
+                            "wanted_count") if p.get(k) is not None}
+    return Lattice(p["L"], T=p["T"], **kw)
+
+
+def _lattice_check(p: dict[str, Any]) -> None:
+    from ..lattice.stochastic import check_rho
+
+    _lattice(p)
+    check_rho(p["rho"])
+
+
+def lattice_simulate(params: dict[str, Any], seed: int | None) -> dict[str, Any]:
+    """One replicate on the L x L lattice: x, s, unhappy fraction over t, and at t_max."""
+    p = params
+    kwargs = {} if p["record_every"] is None else {"record_every": p["record_every"]}
+    ens = _lattice(p).simulate(p["rho"], p["t_max"], replicates=1, seed=seed, **kwargs)
+    ds = ens.to_xarray()
+    series = {"t": ds["t"].values}
+    scalars: dict[str, Any] = {}
+    for name in ("x", "s", "unhappy"):
+        if name in ds:
+            series[name] = ds[name].values[0]
+            scalars[f"{name}_final"] = _final(series[name])
+    scalars["frozen"] = int(bool(ds["frozen"].values[0]))
+    scalars["t_frozen"] = float(ds["t_frozen"].values[0])
+    return {"scalars": scalars, "series": series}
+
+
+register_kind(
+    "lattice.simulate", lattice_simulate, stochastic=True,
+    params={"L": Param(int), "T": Param(Number, None), "rule": Param(str, "twin"),
+            "boundary": Param(str, "periodic"), "neighbourhood": Param(str, "moore"),
+            "radius": Param(int, 1), "wanted_share": Param(float, None),
+            "wanted_count": Param(int, None), "rho": Param(float), "t_max": Param(float),
+            "record_every": Param(float, None)},
+    check=_lattice_check,
+    description="lattice model simulation (one replicate per task): x, s, unhappy at t_max; "
+                "their series",
+)
+
+
+# ---- Model B: the ring ------------------------------------------------------------------------
+
+
+def _ring_check(p: dict[str, Any]) -> None:
+    from ..ring import Ring
+    from ..ring.model import check_rho
+
+    ring = Ring(p["N"], p["tau"], p["kappa"])
+    if "K" in p:
+        ring.check_K(p["K"])
+    check_rho(p["rho"])
+
+
+def ring_simulate(params: dict[str, Any], seed: int | None) -> dict[str, Any]:
+    """One replicate of Model B: <|zeta|>(t) and its value at t_max."""
+    from ..ring import Ring
+
+    p = params
+    ens = Ring(p["N"], p["tau"], p["kappa"]).simulate(
+        p["K"], p["rho"], p["t_max"], replicates=1, seed=seed, dt=p["dt"])
+    ds = ens.to_xarray()
+    zeta = ds["zeta_abs_mean"].values[0]
+    return {"scalars": {"zeta_final": _final(zeta), "events": int(ds["events"].values[0][-1])},
+            "series": {"t": ds["t"].values, "zeta_abs_mean": zeta}}
+
+
+register_kind(
+    "ring.simulate", ring_simulate, stochastic=True,
+    params={"N": Param(int), "tau": Param(float), "kappa": Param(float), "K": Param(int),
+            "rho": Param(float), "t_max": Param(float, 16.0), "dt": Param(float, None)},
+    check=_ring_check,
+    description="Model B simulation (one replicate per task): <|zeta|> at t_max; its series",
+)
+
+
+def ring_meanfield(params: dict[str, Any], seed: int | None, *,
+                   times: list[float] | None = None) -> dict[str, Any]:
+    """Eq. (4) from the homogeneous state plus an alternating perturbation epsilon."""
+    from ..ring import Ring
+
+    p = params
+    ring = Ring(p["N"], p["tau"], p["kappa"])
+    alpha0, beta0 = ring.alternating_state(p["rho"], epsilon=p["epsilon"])
+    t_eval = _grid_up_to(times, p["t_max"])
+    kwargs: dict[str, Any] = {"method": p["method"]}
+    if t_eval is not None:
+        kwargs["t_eval"] = t_eval
+    elif p["dt"] is not None:
+        kwargs["dt"] = p["dt"]
+    traj = ring.mean_field(alpha0, beta0, p["t_max"], **kwargs)
+    zeta = traj.zeta_abs_mean
+    return {"scalars": {"zeta_final": _final(zeta),
+                        "linear_rate": float(ring.growth_rates(p["rho"]).max_rate)},
+            "series": {"t": traj.t, "zeta_abs_mean": zeta}}
+
+
+register_kind(
+    "ring.meanfield", ring_meanfield, stochastic=False, takes_times=True,
+    params={"N": Param(int), "tau": Param(float), "kappa": Param(float), "rho": Param(float),
+            "t_max": Param(float), "epsilon": Param(float, 1e-3), "dt": Param(float, None),
+            "method": Param(str, "DOP853")},
+    check=_ring_check,
+    description="Model B mean field, eq. (4), from an alternating perturbation: <|zeta|> at "
+                "t_max, the linear rate of eq. (5); series <|zeta|>(t)",
+)

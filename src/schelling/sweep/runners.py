@@ -1,0 +1,496 @@
+"""Where a sweep's tasks run: in this process, in local worker processes, or on Dask.
+
+All backends run :func:`schelling.sweep.tasks.execute` on plain-dict tasks and
+hand the records back to this process, which stores each one (atomically) the
+moment it arrives. Tasks are generated lazily and at most a few batches per
+worker are in flight at any time, so a sweep of a million tasks never sits in
+memory, and a killed run loses only the tasks that were running. Tiny tasks
+travel in batches sized from their measured run time (:class:`Batcher`), so the
+round trip to a worker is paid once per ~20 ms (local) or ~100 ms (Dask) of work.
+
+- ``workers=1``: in this process, one task after another.
+- ``workers=N``: a :class:`concurrent.futures.ProcessPoolExecutor` with the
+  ``forkserver`` start method (``spawn`` where there is none); the workers exit
+  by themselves if this process dies.
+- ``scheduler="local"``: a :class:`dask.distributed.LocalCluster` on 127.0.0.1
+  (``workers`` processes, one thread each); ``scheduler="tcp://HOST:PORT"``: an
+  existing dask.distributed cluster, whose workers must have ``schelling``
+  installed. A :class:`distributed.Client` may be passed instead (``client=``).
+"""
+
+from __future__ import annotations
+
+import math
+import multiprocessing
+import os
+import signal
+import threading
+import time
+import warnings
+from collections import deque
+from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass, field
+from itertools import islice
+from pathlib import Path
+from typing import Any
+
+from ..errors import SchellingError
+from .spec import SweepSpec, load_spec
+from .store import SweepStore
+from .tasks import execute, execute_batch
+
+Task = dict[str, Any]
+Record = dict[str, Any]
+
+#: Batches in flight per worker: enough to keep workers busy, few enough to lose little.
+IN_FLIGHT_PER_WORKER = 4
+#: Tiny tasks are sent in batches that run about this long (local processes, Dask), so the
+#: cost of a round trip is spread over several tasks; a task of this length or more goes alone.
+PROCESS_BATCH_SECONDS = 0.02
+DASK_BATCH_SECONDS = 0.1
+MAX_BATCH = 256
+
+
+def default_workers() -> int:
+    """Every core this process may use."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        return os.cpu_count() or 1
+
+
+def _failure(task: Task, message: str) -> Record:
+    from .. import __version__
+
+    return {"task_id": task["task_id"], "kind": task["kind"], "params": task["params"],
+            "replicate": task["replicate"], "seed": task["seed"], "status": "failed",
+            "error": message, "traceback": "", "elapsed": float("nan"),
+            "schelling_version": __version__}
+
+
+class Batcher:
+    """Cut a stream of tasks into batches that each run about ``target`` seconds.
+
+    The batch size starts at 1 and follows the mean measured run time of the
+    tasks so far. Tasks handed to :meth:`retry` come back one by one, first.
+    """
+
+    def __init__(self, tasks: Iterable[Task], target: float) -> None:
+        self._it = iter(tasks)
+        self._retry: deque[Task] = deque()
+        self.target = target
+        self.size = 1
+        self._n = 0
+        self._seconds = 0.0
+
+    def take(self, n: int) -> Iterator[list[Task]]:
+        """Up to ``n`` more batches (none when the stream is exhausted)."""
+        for _ in range(n):
+            if self._retry:
+                yield [self._retry.popleft()]
+                continue
+            batch = list(islice(self._it, self.size))
+            if not batch:
+                return
+            yield batch
+
+    def retry(self, tasks: list[Task]) -> None:
+        self._retry.extend(tasks)
+
+    def observe(self, records: list[Record]) -> None:
+        for record in records:
+            elapsed = record.get("elapsed")
+            if isinstance(elapsed, float) and math.isfinite(elapsed):
+                self._n += 1
+                self._seconds += elapsed
+        if self._n:
+            mean = max(self._seconds / self._n, 1e-7)
+            self.size = int(min(MAX_BATCH, max(1, self.target // mean)))
+
+
+# ---------------------------------------------------------------------------------------
+# Backends: map_unordered(tasks) -> records as they finish
+# ---------------------------------------------------------------------------------------
+
+
+class SerialBackend:
+    """Run the tasks in this process, one after another."""
+
+    name = "serial"
+    workers = 1
+
+    def map_unordered(self, tasks: Iterable[Task]) -> Iterator[Record]:
+        for task in tasks:
+            yield execute(task)
+
+    def close(self) -> None:
+        pass
+
+
+def _process_start(pid: int) -> str | None:
+    """The start time of process ``pid`` (None if it is gone or a zombie)."""
+    try:
+        with open(f"/proc/{pid}/stat", encoding="ascii") as fh:
+            fields = fh.read().rsplit(")", 1)[1].split()
+    except OSError:
+        return None
+    return None if fields[0] in ("Z", "X") else fields[19]
+
+
+def _runner_alive(pid: int, start: str | None) -> bool:
+    if start is not None or os.path.exists("/proc/self/stat"):
+        return start is not None and _process_start(pid) == start
+    try:  # pragma: no cover - no /proc
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    return True
+
+
+def _watch_runner(pid: int) -> None:
+    start = _process_start(pid)
+    while _runner_alive(pid, start):
+        time.sleep(0.5)
+    os._exit(1)
+
+
+def _worker_init(runner: int) -> None:
+    """In each worker: leave Ctrl-C to the runner, and exit when the runner dies (a
+    forkserver child's parent is the server, which outlives the runner while its children
+    live, so the runner's pid is watched)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    threading.Thread(target=_watch_runner, args=(runner,), daemon=True).start()
+
+
+def _mp_context() -> Any:
+    methods = multiprocessing.get_all_start_methods()
+    if "forkserver" not in methods:  # pragma: no cover - not POSIX
+        return multiprocessing.get_context("spawn")
+    ctx = multiprocessing.get_context("forkserver")
+    ctx.set_forkserver_preload(["schelling.sweep.tasks"])  # workers start with it imported
+    return ctx
+
+
+class ProcessBackend:
+    """Local worker processes (concurrent.futures, forkserver or spawn)."""
+
+    name = "processes"
+    max_restarts = 5
+
+    def __init__(self, workers: int) -> None:
+        self.workers = workers
+        self._executor: ProcessPoolExecutor | None = None
+
+    def _start(self) -> ProcessPoolExecutor:
+        self._executor = ProcessPoolExecutor(max_workers=self.workers, mp_context=_mp_context(),
+                                             initializer=_worker_init,
+                                             initargs=(os.getpid(),))
+        return self._executor
+
+    def map_unordered(self, tasks: Iterable[Task]) -> Iterator[Record]:
+        batches = Batcher(tasks, target=PROCESS_BATCH_SECONDS)
+        window = self.workers * IN_FLIGHT_PER_WORKER
+        restarts = 0
+        while True:
+            ex = self._start()
+            pending: dict[Future[list[Record]], list[Task]] = {}
+            for batch in batches.take(window):
+                pending[ex.submit(execute_batch, batch)] = batch
+            broken: list[Task] = []
+            while pending:
+                done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                for fut in done:
+                    batch = pending.pop(fut)
+                    try:
+                        records = fut.result()
+                    except BrokenProcessPool:
+                        broken.extend(batch)
+                        continue
+                    batches.observe(records)
+                    yield from records
+                    if not broken:
+                        for nxt in batches.take(1):
+                            pending[ex.submit(execute_batch, nxt)] = nxt
+            ex.shutdown(wait=True, cancel_futures=True)
+            self._executor = None
+            if not broken:
+                return
+            # A worker died (crash, out of memory, killed) and took the pool with it. The
+            # tasks that were in flight are retried one by one, each in a fresh process, so
+            # that only the culprit is recorded as failed; then a new pool goes on.
+            restarts += 1
+            if restarts > self.max_restarts:
+                for task in broken:
+                    yield _failure(task, "a worker process died while this task was running")
+                raise SchellingError("worker processes keep dying; stopping the sweep "
+                                     "(rerun to continue, or use --workers 1 to see why)")
+            yield from self._one_by_one(broken)
+
+    def _one_by_one(self, tasks: list[Task]) -> Iterator[Record]:
+        for task in tasks:
+            with ProcessPoolExecutor(max_workers=1, mp_context=_mp_context(),
+                                     initializer=_worker_init,
+                                     initargs=(os.getpid(),)) as ex:
+                try:
+                    yield ex.submit(execute, task).result()
+                except BrokenProcessPool:
+                    yield _failure(task, "the worker process running this task died "
+                                         "(crash or out of memory)")
+
+    def close(self) -> None:
+        if self._executor is not None:
+            self._executor.shutdown(wait=False, cancel_futures=True)
+            self._executor = None
+
+
+class DaskBackend:
+    """A dask.distributed cluster: a LocalCluster on 127.0.0.1, a scheduler address, or a Client."""
+
+    name = "dask"
+
+    def __init__(self, scheduler: str | None = None, workers: int | None = None,
+                 client: Any = None) -> None:
+        try:
+            from distributed import Client, LocalCluster
+        except ImportError:  # pragma: no cover - a declared dependency
+            raise SchellingError("--scheduler needs dask.distributed: pip install "
+                                 "'dask[distributed]'") from None
+        self._own_client = client is None
+        self._cluster = None
+        if client is not None:
+            self.client = client
+        elif scheduler == "local":
+            with warnings.catch_warnings():
+                # the scheduler's HTTP server (on 127.0.0.1) takes a free port if 8787 is busy
+                warnings.filterwarnings("ignore", message="Port .* is already in use")
+                self._cluster = LocalCluster(n_workers=workers or default_workers(),
+                                             threads_per_worker=1, processes=True,
+                                             host="127.0.0.1", dashboard_address=None)
+            self.client = Client(self._cluster)
+        else:
+            try:
+                self.client = Client(scheduler, timeout="20s")
+            except (OSError, TimeoutError) as err:
+                raise SchellingError(f"cannot reach the dask scheduler at {scheduler}: "
+                                     f"{err}") from None
+        info = self.client.scheduler_info()
+        self.workers = max(1, sum(w.get("nthreads", 1) for w in info["workers"].values()))
+        self.address = self.client.scheduler.address
+
+    def map_unordered(self, tasks: Iterable[Task]) -> Iterator[Record]:
+        from distributed import as_completed
+
+        batches = Batcher(tasks, target=DASK_BATCH_SECONDS)
+        window = self.workers * IN_FLIGHT_PER_WORKER
+        pending: dict[str, list[Task]] = {}
+
+        def submit(batch: list[Task]) -> Any:
+            fut = self.client.submit(execute_batch, batch, pure=False)
+            pending[fut.key] = batch
+            return fut
+
+        futures = [submit(batch) for batch in batches.take(window)]
+        if not futures:
+            return
+        ac = as_completed(futures, with_results=True, raise_errors=False)
+        for fut, result in ac:
+            batch = pending.pop(fut.key)
+            fut.release()
+            if isinstance(result, BaseException):  # KilledWorker and the like
+                if len(batch) > 1:  # find the culprit: rerun the batch's tasks one by one
+                    batches.retry(batch)
+                else:
+                    yield _failure(batch[0], f"dask: {type(result).__name__}: {result}")
+            else:
+                batches.observe(result)
+                yield from result
+            for nxt in batches.take(1 if pending else window):
+                ac.add(submit(nxt))
+
+    def close(self) -> None:
+        if self._own_client:
+            self.client.close()
+            if self._cluster is not None:
+                self._cluster.close()
+
+
+def check_backend(workers: int | None = None, scheduler: str | None = None) -> None:
+    """Refuse bad ``--workers`` / ``--scheduler`` values (before anything is started)."""
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
+                                or workers < 1):
+        raise SchellingError(f"workers must be a positive integer; got {workers!r}")
+    if scheduler is not None and scheduler != "local" and not scheduler.startswith(
+            ("tcp://", "tls://", "ucx://", "inproc://", "ws://", "wss://")):
+        raise SchellingError(f"--scheduler must be 'local' or an address like "
+                             f"tcp://HOST:PORT; got {scheduler!r}")
+    if workers is not None and scheduler not in (None, "local"):
+        raise SchellingError("--workers goes with local runs or --scheduler local; "
+                             "a tcp:// cluster has the workers it has")
+
+
+def make_backend(workers: int | None = None, scheduler: str | None = None,
+                 client: Any = None) -> SerialBackend | ProcessBackend | DaskBackend:
+    """Choose the backend for ``--workers`` / ``--scheduler`` (or a dask ``client``)."""
+    check_backend(workers, scheduler)
+    if client is not None or scheduler is not None:
+        return DaskBackend(scheduler, workers, client)
+    workers = workers or default_workers()
+    return SerialBackend() if workers == 1 else ProcessBackend(workers)
+
+
+# ---------------------------------------------------------------------------------------
+# Running and inspecting a sweep
+# ---------------------------------------------------------------------------------------
+
+
+@dataclass
+class Failure:
+    task_id: str
+    point: dict[str, Any]
+    replicate: int
+    error: str
+
+
+@dataclass
+class SweepStatus:
+    """What a sweep folder holds: tasks done, failed and left, and the failures."""
+
+    directory: str
+    kind: str
+    seed: int | None
+    total: int
+    done: int
+    failed: int
+    failures: list[Failure] = field(default_factory=list)
+    ran: int = 0
+    elapsed: float = 0.0
+    backend: str = ""
+
+    @property
+    def left(self) -> int:
+        return self.total - self.done - self.failed
+
+    @property
+    def complete(self) -> bool:
+        return self.done == self.total
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "directory": self.directory, "kind": self.kind, "seed": self.seed,
+            "total": self.total, "done": self.done, "failed": self.failed, "left": self.left,
+            "complete": self.complete, "ran": self.ran, "elapsed": self.elapsed,
+            "backend": self.backend,
+            "failures": [{"task_id": f.task_id, "point": f.point, "replicate": f.replicate,
+                          "error": f.error} for f in self.failures],
+        }
+
+    def summary(self) -> str:
+        seed = "deterministic" if self.seed is None else f"seed {self.seed}"
+        lines = [f"sweep {self.directory}: {self.kind}, {seed}",
+                 f"  {self.done} of {self.total} tasks done, {self.failed} failed, "
+                 f"{self.left} left"]
+        if self.ran:
+            lines.append(f"  this run: {self.ran} tasks in {self.elapsed:.1f} s on {self.backend}")
+        for f in self.failures[:10]:
+            point = ", ".join(f"{k}={v}" for k, v in f.point.items())
+            lines.append(f"  failed: {point} replicate {f.replicate}: {f.error}")
+        if len(self.failures) > 10:
+            lines.append(f"  ... and {len(self.failures) - 10} more failures (--json lists all)")
+        if self.failed:
+            lines.append("  rerun with --retry-failed to try the failed tasks again")
+        elif self.left:
+            lines.append("  rerun the same command to run the rest")
+        return "\n".join(lines)
+
+
+def status(directory: str | os.PathLike[str]) -> SweepStatus:
+    """What is done, what is left, and the failures of the sweep in ``directory``."""
+    store = SweepStore(directory)
+    spec = store.read_spec()
+    index = store.index()
+    ids = set()
+    failures = []
+    for task in spec.tasks():
+        tid = task["task_id"]
+        ids.add(tid)
+        if tid in index.failed and tid not in index.done:
+            rec = store.read(tid) or {}
+            point = {k: task["params"][k] for k in spec.grid}
+            failures.append(Failure(tid, point, task["replicate"],
+                                    str(rec.get("error", "?")).splitlines()[0]))
+    return SweepStatus(directory=str(directory), kind=spec.kind, seed=spec.seed,
+                       total=spec.n_tasks, done=len(index.done & ids), failed=len(failures),
+                       failures=failures)
+
+
+def _progress_bar(total: int, initial: int, enabled: bool | None) -> Any:
+    from tqdm.auto import tqdm
+
+    # like schelling.progress.bar, with `initial` so that the ETA counts this run only
+    disable = None if enabled is None else not enabled
+    return tqdm(total=total, initial=initial, desc="sweep", unit="task", disable=disable,
+                leave=False, smoothing=0.1)
+
+
+def run(
+    sweep: SweepSpec | str | os.PathLike[str],
+    out: str | os.PathLike[str],
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    client: Any = None,
+    retry_failed: bool = False,
+    progress: bool | None = None,
+    limit: int | None = None,
+    on_record: Callable[[Record], None] | None = None,
+) -> SweepStatus:
+    """Run a sweep into the folder ``out``, skipping the tasks already stored there.
+
+    ``sweep`` is a :class:`SweepSpec` or the path of a TOML sweep file. A folder
+    that holds a different sweep is refused. ``workers`` local processes (default:
+    every core; 1 runs in this process), or ``scheduler="local"`` / ``"tcp://..."``
+    / ``client=`` for Dask. Failed tasks stay recorded and are not rerun unless
+    ``retry_failed``. ``limit`` runs at most that many tasks (then stops cleanly).
+    """
+    spec = sweep if isinstance(sweep, SweepSpec) else load_spec(Path(sweep))
+    check_backend(workers, scheduler)
+    store = SweepStore(out)
+    store.prepare()
+    store.lock()
+    try:
+        spec = store.open(spec)
+        index = store.index()
+        skip = index.done if retry_failed else index.done | index.failed
+        todo = (t for t in spec.tasks() if t["task_id"] not in skip)
+        if limit is not None:
+            todo = islice(todo, limit)
+        n_before = len(skip)  # the folder holds this sweep's tasks only
+        ran = 0
+        t0 = time.perf_counter()
+        backend = make_backend(workers, scheduler, client)
+        bar = _progress_bar(spec.n_tasks, n_before, progress)
+        n_failed = 0
+        try:
+            for record in backend.map_unordered(todo):
+                store.write(record)
+                ran += 1
+                if record["status"] != "done":
+                    n_failed += 1
+                    bar.set_postfix(failed=n_failed, refresh=False)
+                if on_record is not None:
+                    on_record(record)
+                bar.update(1)
+        finally:
+            bar.close()
+            backend.close()
+        elapsed = time.perf_counter() - t0
+    finally:
+        store.unlock()
+    result = status(out)
+    result.ran = ran
+    result.elapsed = elapsed
+    result.backend = (f"{backend.name} ({backend.workers} worker"
+                      f"{'s' if backend.workers != 1 else ''})")
+    return result
