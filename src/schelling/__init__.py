@@ -12,6 +12,7 @@ from __future__ import annotations
 
 __version__ = "0.1.0"
 
+from . import sweep
 from .errors import SchellingError
 from .lattice import Lattice, LatticeEnsemble
 from .results import Ensemble, load, read_provenance, save
@@ -34,4 +35,5 @@ __all__ = [
     "load",
     "read_provenance",
     "save",
+    "sweep",
 ]
