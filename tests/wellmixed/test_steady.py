@@ -37,11 +37,16 @@ def test_two_stable_states_below_rho_c():
     assert seg.kind == "segregated" and seg.stable and seg.x < 1e-3
 
 
-def test_stability_of_the_jammed_state_increases_with_rho_far_below_rho_c():
-    # the paper: "the stability of both states increases with rho" (deep in the jammed
-    # phase); close to rho_c the jammed state's slowest rate must vanish instead.
-    rates = [end_state(integrate(MODEL, r)).slowest_rate for r in (0.075, 0.078, 0.0795)]
-    assert rates[0] < rates[1] < rates[2] < 0
+def test_segregated_state_grows_more_stable_and_jammed_state_less_as_rho_rises():
+    # The paper says "the stability of both states increases with rho". The segregated
+    # equilibrium's slowest rate does grow more negative with rho; the jammed state's
+    # slowest rate instead vanishes as rho -> rho_c (the saddle-node, SPEC).
+    rhos = (0.04, 0.06, 0.075, 0.0795)
+    seg = [segregated_equilibrium(MODEL, r).slowest_rate for r in rhos]
+    jam = [end_state(integrate(MODEL, r)).slowest_rate for r in rhos]
+    assert seg[0] > seg[1] > seg[2] > seg[3]
+    assert jam[0] < jam[1] < jam[2] < jam[3] < 0
+    assert abs(jam[3]) < 0.05 * abs(jam[0])
 
 
 def test_jammed_end_state_has_no_acceptable_vacancy():
