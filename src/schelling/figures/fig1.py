@@ -1,0 +1,322 @@
+"""Paper Fig. 1: the equilibrium interface density x_inf against the vacancy density rho.
+
+Model A with K = 9, T = 3. Three data sets, as in the paper's caption:
+
+- the theory (solid line): eq. (2) integrated to equilibrium from the well-mixed start
+  (:func:`schelling.wellmixed.jamming.x_inf_curve`, converged adaptive integrator);
+- stochastic simulations of Model A on N = 1000 patches (black circles): mean and one standard
+  deviation of x at ``t_max`` over ``samples`` random cities (the paper: 100);
+- the lattice twin of Model A (grey squares; SPEC "Lattice model": L x L sites, Moore
+  neighbourhood, the same T), mean and standard deviation over ``lattice_samples`` cities.
+
+"Equilibrium" for a finite city means x at ``t_max`` (1e4 for Model A, 2000 lattice units =
+L*L steps each for the lattice): a city below the transition freezes for good (detected
+exactly), one above it segregates; near rho_c a finite city unjams at a random time, hence the
+large error bars there, and the segregated lattice keeps coarsening slowly (its x at 2000 is
+~0.02, still falling). The FULL preset uses the paper's 100 samples for Model A and 50 for the
+lattice (whose runs cost ~50 times more), so that the whole reproduction stays near 5 minutes
+of two cores.
+
+The jamming point rho_c is found twice, by bisection on the outcome of eq. (2): with the
+converged integrator (and its eigenvalue extrapolation, SPEC) and with forward Euler at the
+paper's step dt = 0.01 (the paper's 0.079615). Where the finite systems change from jammed to
+segregated is read off where their mean x falls through 1/4 (half way between the jammed
+x ~ 0.45 and the segregated x ~ 0).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import xarray as xr
+
+from ..lattice import Lattice
+from ..seeds import SeedLike, resolve_seed
+from ..wellmixed import WellMixed
+from ..wellmixed import jamming as _jamming
+from . import _style
+from ._base import (
+    Task,
+    check_grid,
+    check_positive,
+    figure_attrs,
+    first_crossing,
+    preset_name,
+    resolve_settings,
+    run_tasks,
+    seed_for,
+)
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+FIGURE = "fig1"
+STOCHASTIC = True
+#: x below which a finite city counts as segregated (half way between jammed and segregated)
+TRANSITION_LEVEL = 0.25
+
+
+def _grid(start: float, stop: float, step: float) -> tuple[float, ...]:
+    n = round((stop - start) / step)
+    return tuple(round(start + i * step, 10) for i in range(n + 1))
+
+
+@dataclass(frozen=True)
+class Settings:
+    """What Fig. 1 computes. ``euler_tol=None`` skips the Euler jamming point."""
+
+    K: int = 9
+    T: int = 3
+    rho_mf: tuple[float, ...] = _grid(0.01, 0.30, 0.002)
+    rho_sim: tuple[float, ...] = _grid(0.02, 0.30, 0.01)
+    N: int = 1000
+    samples: int = 100
+    t_max: float = 1e4
+    lattice_rho: tuple[float, ...] = _grid(0.02, 0.30, 0.01)
+    lattice_L: int = 95
+    lattice_samples: int = 50
+    lattice_t_max: float = 2000.0
+    rho_c_tol: float = 1e-9
+    rho_c_eigen: bool = True
+    euler_dt: float = 0.01
+    euler_tol: float | None = 1e-7
+
+    def validate(self) -> None:
+        WellMixed(self.K, self.T)
+        for name in ("rho_mf", "rho_sim", "lattice_rho"):
+            check_grid(name, getattr(self, name))
+        for name in ("N", "samples", "lattice_L", "lattice_samples"):
+            check_positive(name, getattr(self, name), integer=True)
+        for name in ("t_max", "lattice_t_max", "rho_c_tol", "euler_dt"):
+            check_positive(name, getattr(self, name))
+        if self.euler_tol is not None:
+            check_positive("euler_tol", self.euler_tol)
+        Lattice(self.lattice_L, T=self.T, rule="twin")
+
+
+FULL = Settings()
+QUICK = Settings(rho_mf=_grid(0.01, 0.30, 0.01), rho_sim=_grid(0.02, 0.30, 0.02), samples=10,
+                 t_max=5e3, lattice_rho=_grid(0.02, 0.30, 0.02), lattice_samples=4,
+                 lattice_t_max=1000.0, rho_c_tol=1e-7, rho_c_eigen=False, euler_tol=1e-6)
+
+
+# ----------------------------------------------------------------------------------------
+# tasks (module level: they may run in worker processes)
+# ----------------------------------------------------------------------------------------
+def _task_rho_c(K: int, T: int, method: str, dt: float, tol: float, eigen: bool
+                ) -> dict[str, Any]:
+    jp = _jamming.jamming_point(WellMixed(K, T), tol=tol, method=method, dt=dt, eigen=eigen,
+                                progress=False)
+    return {"rho_c": jp.rho_c, "bracket": jp.bracket,
+            "eigen": jp.eigenvalue_estimate,
+            "eigen_stderr": None if jp.eigenvalue is None else jp.eigenvalue.stderr,
+            "integrations": jp.integrations}
+
+
+def _task_mean_field(K: int, T: int, rho: tuple[float, ...]) -> dict[str, Any]:
+    ds = _jamming.x_inf_curve(WellMixed(K, T), list(rho), progress=False)
+    return {"x_inf": ds["x_inf"].values, "outcome": ds["outcome"].values.astype(str),
+            "t_settle": ds["t_settle"].values}
+
+
+def _task_wellmixed(K: int, T: int, N: int, rho: float, t_max: float, samples: int, seed: int
+                    ) -> dict[str, Any]:
+    ens = WellMixed(K, T).simulate(N=N, rho=rho, t_max=t_max, replicates=samples, seed=seed,
+                                   t_eval=[0.0, t_max], progress=False)
+    return {"x": ens.x.values[:, -1], "rho_effective": ens.rho_effective}
+
+
+def _task_lattice(L: int, T: int, rho: float, t_max: float, samples: int, seed: int
+                  ) -> dict[str, Any]:
+    ens = Lattice(L, T=T, rule="twin").simulate(rho, t_max, replicates=samples, seed=seed,
+                                                record_every=t_max, keep_final=False,
+                                                progress=False)
+    return {"x": ens.x.values[:, -1], "frozen": ens.data["frozen"].values.astype(np.int8)}
+
+
+# ----------------------------------------------------------------------------------------
+# compute
+# ----------------------------------------------------------------------------------------
+def compute(*, quick: bool = False, seed: SeedLike = 1, progress: bool | None = None,
+            workers: int | None = None, settings: Settings | None = None,
+            **overrides: Any) -> xr.Dataset:
+    """The data of Fig. 1 (see the module docstring), as one Dataset with provenance.
+
+    ``quick`` picks the :data:`QUICK` preset (else :data:`FULL`); ``overrides`` replace single
+    fields of :class:`Settings`. ``workers`` processes share the simulations (default: all
+    cores); the numbers do not depend on it, since each rho point has its own seed.
+
+    Variables: ``x_mf`` and ``outcome_mf`` over ``rho_mf``; ``x_sim`` (rho_sim, sample) with
+    ``x_sim_mean``, ``x_sim_std``, ``segregated_fraction_sim``; ``x_lattice`` (rho_lattice,
+    lattice_sample) with ``x_lattice_mean``, ``x_lattice_std``, ``frozen_fraction_lattice``.
+    Attributes: ``rho_c`` (converged; ``rho_c_lo``, ``rho_c_hi`` its bracket; ``rho_c_eigen``),
+    ``rho_c_euler`` (and bracket), ``euler_shift``, ``sim_transition``, ``lattice_transition``.
+    """
+    s = resolve_settings(FIGURE, QUICK if quick else FULL, settings, overrides)
+    s.validate()
+    seed = resolve_seed(seed)
+    K, T = s.K, s.T
+    tasks = [Task("rho_c", _task_rho_c, dict(K=K, T=T, method="adaptive", dt=s.euler_dt,
+                                             tol=s.rho_c_tol, eigen=s.rho_c_eigen), cost=15.0),
+             Task("mf", _task_mean_field, dict(K=K, T=T, rho=s.rho_mf),
+                  cost=0.015 * len(s.rho_mf))]
+    if s.euler_tol is not None:
+        tasks.append(Task("rho_c_euler", _task_rho_c,
+                          dict(K=K, T=T, method="euler", dt=s.euler_dt, tol=s.euler_tol,
+                               eigen=False),
+                          cost=0.57 / s.euler_dt * math.sqrt(1e-7 / s.euler_tol)))
+    for rho in s.rho_sim:
+        sd = seed_for(seed, FIGURE, "wellmixed", rho=rho, N=s.N)
+        tasks.append(Task(("sim", rho), _task_wellmixed,
+                          dict(K=K, T=T, N=s.N, rho=rho, t_max=s.t_max, samples=s.samples,
+                               seed=sd),
+                          cost=s.samples * s.N * s.t_max * 2e-8 * (0.2 + rho)))
+    for rho in s.lattice_rho:
+        sd = seed_for(seed, FIGURE, "lattice", rho=rho, L=s.lattice_L)
+        tasks.append(Task(("lattice", rho), _task_lattice,
+                          dict(L=s.lattice_L, T=T, rho=rho, t_max=s.lattice_t_max,
+                               samples=s.lattice_samples, seed=sd),
+                          cost=s.lattice_samples * s.lattice_L**2 * s.lattice_t_max * 2e-8
+                          * (1.0 if rho > 0.1 else 0.05)))
+    res = run_tasks(tasks, workers=workers, progress=progress, desc="Fig. 1")
+
+    x_sim = np.stack([res[("sim", r)]["x"] for r in s.rho_sim])
+    x_lat = np.stack([res[("lattice", r)]["x"] for r in s.lattice_rho])
+    frozen = np.stack([res[("lattice", r)]["frozen"] for r in s.lattice_rho])
+    seg_sim = (x_sim < TRANSITION_LEVEL).mean(axis=1)
+    ddof = 1 if s.samples > 1 else 0
+    lddof = 1 if s.lattice_samples > 1 else 0
+    ds = xr.Dataset(
+        {
+            "x_mf": ("rho_mf", res["mf"]["x_inf"],
+                     {"long_name": "x_inf of eq. (2) from the well-mixed start"}),
+            "outcome_mf": ("rho_mf", res["mf"]["outcome"]),
+            "t_settle_mf": ("rho_mf", res["mf"]["t_settle"]),
+            "x_sim": (("rho_sim", "sample"), x_sim,
+                      {"long_name": f"x at t = {s.t_max:g}, Model A, N = {s.N}"}),
+            "x_sim_mean": ("rho_sim", x_sim.mean(axis=1)),
+            "x_sim_std": ("rho_sim", x_sim.std(axis=1, ddof=ddof)),
+            "segregated_fraction_sim": ("rho_sim", seg_sim,
+                                        {"long_name": f"fraction of runs with x < "
+                                                      f"{TRANSITION_LEVEL}"}),
+            "rho_effective_sim": ("rho_sim",
+                                  np.array([res[("sim", r)]["rho_effective"] for r in s.rho_sim])),
+            "x_lattice": (("rho_lattice", "lattice_sample"), x_lat,
+                          {"long_name": f"x at t = {s.lattice_t_max:g}, twin lattice, "
+                                        f"L = {s.lattice_L}"}),
+            "x_lattice_mean": ("rho_lattice", x_lat.mean(axis=1)),
+            "x_lattice_std": ("rho_lattice", x_lat.std(axis=1, ddof=lddof)),
+            "frozen_fraction_lattice": ("rho_lattice", frozen.mean(axis=1)),
+            "seed_sim": ("rho_sim", np.array([seed_for(seed, FIGURE, "wellmixed", rho=r, N=s.N)
+                                              for r in s.rho_sim], dtype=np.int64)),
+            "seed_lattice": ("rho_lattice",
+                             np.array([seed_for(seed, FIGURE, "lattice", rho=r, L=s.lattice_L)
+                                       for r in s.lattice_rho], dtype=np.int64)),
+        },
+        coords={"rho_mf": np.array(s.rho_mf), "rho_sim": np.array(s.rho_sim),
+                "sample": np.arange(s.samples), "rho_lattice": np.array(s.lattice_rho),
+                "lattice_sample": np.arange(s.lattice_samples)},
+    )
+    jp = res["rho_c"]
+    extra: dict[str, Any] = {
+        "rho_c": jp["rho_c"], "rho_c_lo": jp["bracket"][0], "rho_c_hi": jp["bracket"][1],
+        "rho_c_eigen": jp["eigen"], "rho_c_eigen_stderr": jp["eigen_stderr"],
+        "sim_transition": first_crossing(s.rho_sim, ds["x_sim_mean"].values, TRANSITION_LEVEL),
+        "lattice_transition": first_crossing(s.lattice_rho, ds["x_lattice_mean"].values,
+                                             TRANSITION_LEVEL),
+        "transition_level": TRANSITION_LEVEL,
+    }
+    if s.euler_tol is not None:
+        je = res["rho_c_euler"]
+        extra.update(rho_c_euler=je["rho_c"], rho_c_euler_lo=je["bracket"][0],
+                     rho_c_euler_hi=je["bracket"][1], euler_dt=s.euler_dt,
+                     euler_shift=je["rho_c"] - jp["rho_c"])
+    ds.attrs.update(figure_attrs(
+        FIGURE, s, seed, preset_name(s, FULL, QUICK),
+        engine="mean field: adaptive Dormand-Prince (and Euler for rho_c_euler); Model A: "
+               "rejection-free; lattice: twin rule",
+        caption="x_inf against rho, K = 9, T = 3: eq. (2) (line), Model A on N patches "
+                "(circles), the lattice (grey squares); error bars one standard deviation",
+        **extra))
+    return ds
+
+
+# ----------------------------------------------------------------------------------------
+# numbers and picture
+# ----------------------------------------------------------------------------------------
+def _attr(ds: xr.Dataset, name: str) -> float:
+    value = ds.attrs.get(name)
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def summary(ds: xr.Dataset) -> dict[str, Any]:
+    """The numbers of Fig. 1 that the report compares with the paper."""
+    rho_c = _attr(ds, "rho_c")
+    rho = ds["rho_mf"].values
+    x = ds["x_mf"].values
+    below, above = rho < rho_c, rho > rho_c
+    out = {
+        "rho_c": rho_c, "rho_c_lo": _attr(ds, "rho_c_lo"), "rho_c_hi": _attr(ds, "rho_c_hi"),
+        "rho_c_eigen": _attr(ds, "rho_c_eigen"),
+        "rho_c_euler": _attr(ds, "rho_c_euler"), "euler_dt": _attr(ds, "euler_dt"),
+        "euler_shift": _attr(ds, "euler_shift"),
+        "x_inf_below_min": float(x[below].min()) if below.any() else math.nan,
+        "x_inf_below_max": float(x[below].max()) if below.any() else math.nan,
+        "x_inf_above_first": float(x[above][0]) if above.any() else math.nan,
+        "rho_above_first": float(rho[above][0]) if above.any() else math.nan,
+        "x_inf_above_max": float(x[above].max()) if above.any() else math.nan,
+        "sim_transition": _attr(ds, "sim_transition"),
+        "lattice_transition": _attr(ds, "lattice_transition"),
+        "mf_outcomes_monotonic": bool(np.all(ds["outcome_mf"].values[below] == "jammed")
+                                      and np.all(ds["outcome_mf"].values[above] == "segregated")),
+    }
+    # largest gap between simulation mean and theory, away from the transition
+    rho_sim = ds["rho_sim"].values
+    far = np.abs(rho_sim - rho_c) > 0.02
+    if far.any():
+        theory = np.interp(rho_sim, rho, x)
+        out["sim_vs_mf_max_gap"] = float(np.max(np.abs(ds["x_sim_mean"].values - theory)[far]))
+    else:
+        out["sim_vs_mf_max_gap"] = math.nan
+    return out
+
+
+def draw(ds: xr.Dataset, ax: Axes | None = None) -> Axes:
+    """Draw Fig. 1: theory (black line, jammed and segregated branches), Model A simulations
+    (black circles), the lattice (grey squares), error bars one standard deviation, and
+    rho_c (dotted). Returns the Axes."""
+    ax = _style.new_axes(ax)
+    params = _params(ds)
+    ax.errorbar(ds["rho_lattice"].values, ds["x_lattice_mean"].values,
+                yerr=ds["x_lattice_std"].values, fmt="s", ms=3.5, color=_style.LATTICE,
+                mfc=_style.LATTICE, capsize=1.5, lw=0.8,
+                label=f"lattice, L = {params['lattice_L']}")
+    ax.errorbar(ds["rho_sim"].values, ds["x_sim_mean"].values, yerr=ds["x_sim_std"].values,
+                fmt="o", ms=3.5, color=_style.SIMULATION, mfc="white", capsize=1.5, lw=0.8,
+                label=f"Model A, N = {params['N']}")
+    rho, x = ds["rho_mf"].values, ds["x_mf"].values
+    jammed = ds["outcome_mf"].values == "jammed"
+    ax.plot(rho[jammed], x[jammed], "-", color=_style.THEORY, lw=1.4, label="theory, eq. (2)")
+    ax.plot(rho[~jammed], x[~jammed], "-", color=_style.THEORY, lw=1.4)
+    rho_c = _attr(ds, "rho_c")
+    if math.isfinite(rho_c):
+        ax.axvline(rho_c, ls=":", color=_style.THEORY, lw=0.9,
+                   label=rf"$\rho_c = {rho_c:.7f}$")
+    ax.set_xlim(0, float(max(rho.max(), ds["rho_sim"].values.max())) * 1.02)
+    ax.set_ylim(-0.02, 0.55)
+    ax.set_xlabel(r"vacancy density $\rho$")
+    ax.set_ylabel(r"interface density $x_\infty$")
+    ax.legend(fontsize="x-small", frameon=False, loc="upper right")
+    return _style.finish(ax)
+
+
+def _params(ds: xr.Dataset) -> dict[str, Any]:
+    import json
+
+    return json.loads(ds.attrs["parameters"])
