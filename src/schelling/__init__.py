@@ -12,9 +12,10 @@ from __future__ import annotations
 
 __version__ = "0.1.0"
 
-from . import sweep
+from . import figures, sweep
 from .errors import SchellingError
 from .lattice import Lattice, LatticeEnsemble
+from .report import build_report, reproduce
 from .results import Ensemble, load, read_provenance, save
 from .ring import Ring, RingEnsemble, RingTrajectory
 from .wellmixed import JammingPoint, Trajectory, WellMixed, WellMixedEnsemble
@@ -32,8 +33,11 @@ __all__ = [
     "WellMixed",
     "WellMixedEnsemble",
     "__version__",
+    "build_report",
+    "figures",
     "load",
     "read_provenance",
+    "reproduce",
     "save",
     "sweep",
 ]

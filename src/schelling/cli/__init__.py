@@ -30,13 +30,7 @@ COMMAND_MODULES = [
 def build_parser() -> Parsers:
     parsers = Parsers.new()
     for name in COMMAND_MODULES:
-        try:
-            module = importlib.import_module(name)
-        except ModuleNotFoundError as err:  # TEMPORARY while the modules are being written
-            if err.name == name:
-                continue
-            raise
-        module.register(parsers)
+        importlib.import_module(name).register(parsers)
     return parsers
 
 
