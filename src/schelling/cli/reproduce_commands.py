@@ -5,17 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from ._common import Parsers, positive_int
-
-
-def _seed(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a non-negative integer; got {text}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be a non-negative integer; got {text}")
-    return value
+from ._common import Parsers, positive_int, seed_arg
 
 
 def _handler(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
@@ -53,7 +43,7 @@ def register(parsers: Parsers) -> None:
                         "(default: ./paper-figures)")
     p.add_argument("--quick", action="store_true",
                    help="fewer samples and coarser grids: a minute or two instead of ~10")
-    p.add_argument("--seed", type=_seed, default=1, help="seed of the simulations (default 1)")
+    p.add_argument("--seed", type=seed_arg, default=1, help="seed of the simulations (default 1)")
     p.add_argument("--force", action="store_true",
                    help="recompute figures even if their saved data match the settings")
     p.add_argument("--only", default=None, metavar="FIGS",

@@ -10,18 +10,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import SchellingError
-from ._common import Parsers, positive_float, positive_int
-
-
-def _int_like(text: str) -> int:
-    """An integer, also written as 1e6."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer; got {text}") from None
-    if not value.is_integer():
-        raise argparse.ArgumentTypeError(f"must be an integer; got {text}")
-    return int(value)
+from ._common import Parsers, int_like, positive_float, positive_int
 
 
 def _ring(args: argparse.Namespace):
@@ -31,7 +20,7 @@ def _ring(args: argparse.Namespace):
 
 
 def _model_args(p: argparse.ArgumentParser, N_default: int | None = 10) -> None:
-    p.add_argument("--N", type=_int_like, default=N_default,
+    p.add_argument("--N", type=int_like, default=N_default,
                    help=f"patches on the ring (default {N_default})")
     p.add_argument("--rho", type=float, required=True, help="vacancy density")
     p.add_argument("--tau", type=float, required=True, help="threshold T/K")
@@ -154,7 +143,7 @@ def register(parsers: Parsers) -> None:
                    help="initial state: the paper's alternating perturbation or a random city")
     p.add_argument("--epsilon", type=float, default=1e-3,
                    help="amplitude of the alternating perturbation (default 1e-3)")
-    p.add_argument("--K", type=_int_like, default=10**6,
+    p.add_argument("--K", type=int_like, default=10**6,
                    help="patch size of the random city (--init random; default 1e6)")
     p.add_argument("--seed", type=int, default=None, help="seed of the random city")
     p.add_argument("--out", default=None, help="save the trajectory to this netCDF file")
@@ -162,7 +151,7 @@ def register(parsers: Parsers) -> None:
     p = parsers.command("ring", "simulate Model B (ring of large patches) exactly",
                         _simulate, group="simulate")
     _model_args(p)
-    p.add_argument("--K", type=_int_like, required=True, help="residences per patch")
+    p.add_argument("--K", type=int_like, required=True, help="residences per patch")
     p.add_argument("--t-max", type=positive_float, default=16.0, help="final time (default 16)")
     p.add_argument("--dt", type=positive_float, default=None,
                    help="recording interval (default t_max/160)")

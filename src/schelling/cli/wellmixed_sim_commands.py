@@ -8,18 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from ._common import Parsers, positive_float, positive_int
-
-
-def _int_like(text: str) -> int:
-    """An integer, also written as 1e6."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer; got {text}") from None
-    if not value.is_integer():
-        raise argparse.ArgumentTypeError(f"must be an integer; got {text}")
-    return int(value)
+from ._common import Parsers, int_like, positive_float, positive_int
 
 
 def _simulate(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
@@ -77,7 +66,7 @@ def register(parsers: Parsers) -> None:
         "wellmixed",
         "exact stochastic simulation of Model A (well-mixed patches; paper Figs. 1-2)",
         _simulate, group="simulate")
-    p.add_argument("--N", type=_int_like, default=1000, help="patches (default 1000)")
+    p.add_argument("--N", type=int_like, default=1000, help="patches (default 1000)")
     p.add_argument("--K", type=int, default=9, help="residences per patch (default 9)")
     p.add_argument("--T", type=int, default=3, help="tolerance threshold (default 3)")
     p.add_argument("--rho", type=float, required=True,

@@ -21,20 +21,9 @@ from ..errors import SchellingError
 from ..progress import bar
 from ..results import Ensemble, provenance
 from ..seeds import SeedLike, replicate_rng, resolve_seed
+from ..validation import check_rho
 from . import _kernels as K
 from .model import Lattice
-
-
-def check_rho(rho: float) -> float:
-    try:
-        value = float(rho)
-    except (TypeError, ValueError):
-        raise SchellingError(f"rho must be a number between 0 and 1; got {rho!r}") from None
-    if not 0.0 < value < 1.0:
-        raise SchellingError(
-            f"rho (the vacancy density) must lie strictly between 0 and 1; got rho={rho}"
-        )
-    return value
 
 
 def agent_counts(lattice: Lattice, rho: float) -> tuple[int, int]:

@@ -31,7 +31,7 @@ from scipy.optimize import brentq
 from scipy.special import expit
 
 from ..errors import SchellingError
-from .model import check_rho
+from ..validation import check_rho
 
 if TYPE_CHECKING:
     from .model import Ring

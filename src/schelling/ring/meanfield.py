@@ -21,8 +21,8 @@ from scipy.integrate import solve_ivp
 
 from ..errors import SchellingError
 from ..results import provenance
+from ..validation import check_rho
 from .linear import theta, theta_prime
-from .model import check_rho
 
 if TYPE_CHECKING:
     from .model import Ring

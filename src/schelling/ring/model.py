@@ -33,19 +33,6 @@ if TYPE_CHECKING:
     from .stochastic import RingEnsemble
 
 
-def check_rho(rho: Any) -> float:
-    """Validate a vacancy density: a number strictly between 0 and 1."""
-    try:
-        value = float(rho)
-    except (TypeError, ValueError):
-        raise SchellingError(f"rho must be a number between 0 and 1; got {rho!r}") from None
-    if not 0.0 < value < 1.0:
-        raise SchellingError(
-            f"rho (the vacancy density) must lie strictly between 0 and 1; got rho={rho}"
-        )
-    return value
-
-
 def _as_float(name: str, value: Any) -> float:
     if isinstance(value, bool):
         raise SchellingError(f"{name} must be a number; got {name}={value!r}")

@@ -31,9 +31,9 @@ from ..errors import SchellingError
 from ..progress import progress as _progress
 from ..results import Ensemble, provenance
 from ..seeds import SeedLike, replicate_rng, resolve_seed
+from ..validation import check_rho
 from ._kernels import simulate_ring as _kernel
 from .meanfield import RingTrajectory, fit_growth_rate, integrate
-from .model import check_rho
 
 if TYPE_CHECKING:
     from .linear import LinearPrediction

@@ -50,8 +50,8 @@ def _final(x: Any) -> float:
 
 
 def _wellmixed_check(p: dict[str, Any]) -> None:
+    from ..validation import check_rho
     from ..wellmixed import WellMixed
-    from ..wellmixed.model import check_rho
 
     WellMixed(p["K"], p["T"])
     check_rho(p["rho"])
@@ -154,7 +154,7 @@ def _lattice(p: dict[str, Any]) -> Any:
 
 
 def _lattice_check(p: dict[str, Any]) -> None:
-    from ..lattice.stochastic import check_rho
+    from ..validation import check_rho
 
     _lattice(p)
     check_rho(p["rho"])
@@ -195,7 +195,7 @@ register_kind(
 
 def _ring_check(p: dict[str, Any]) -> None:
     from ..ring import Ring
-    from ..ring.model import check_rho
+    from ..validation import check_rho
 
     ring = Ring(p["N"], p["tau"], p["kappa"])
     if "K" in p:

@@ -20,8 +20,9 @@ import xarray as xr
 from ..errors import SchellingError
 from ..progress import bar
 from ..results import provenance
+from ..validation import check_rho
 from .meanfield import Method, Trajectory, integrate
-from .model import WellMixed, check_rho
+from .model import WellMixed
 
 #: The rho grid scanned upwards to bracket the first jammed -> segregated change.
 SCAN_GRID = np.concatenate([np.geomspace(0.002, 0.04, 6), np.arange(0.05, 0.951, 0.025)])

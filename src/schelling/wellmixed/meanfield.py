@@ -34,8 +34,9 @@ from scipy.special import gammaln
 
 from ..errors import SchellingError
 from ..results import provenance, save
+from ..validation import check_rho
 from . import _meanfield_kernels as kern
-from .model import WellMixed, check_rho
+from .model import WellMixed
 from .observables import patch_interface_weights
 
 Method = Literal["adaptive", "euler"]

@@ -26,19 +26,6 @@ if TYPE_CHECKING:
     from .meanfield import Trajectory
 
 
-def check_rho(rho: float) -> float:
-    """Validate a vacancy density: a number strictly between 0 and 1."""
-    try:
-        value = float(rho)
-    except (TypeError, ValueError):
-        raise SchellingError(f"rho must be a number between 0 and 1; got {rho!r}") from None
-    if not 0.0 < value < 1.0:
-        raise SchellingError(
-            f"rho (the vacancy density) must lie strictly between 0 and 1; got rho={rho}"
-        )
-    return value
-
-
 @dataclass(frozen=True)
 class StateSpace:
     """The patch states (a, b, v) with a + b + v = K, as parallel integer arrays."""

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import SchellingError
+from ..validation import check_rho
 from .meanfield import (
     Trajectory,
     conserved_eigenvalues,
@@ -27,7 +28,7 @@ from .meanfield import (
     jammed_growth_rate,
     operators,
 )
-from .model import WellMixed, check_rho
+from .model import WellMixed
 
 
 @dataclass(frozen=True)

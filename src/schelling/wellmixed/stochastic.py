@@ -44,8 +44,9 @@ from ..errors import SchellingError
 from ..progress import bar
 from ..results import Ensemble, provenance
 from ..seeds import SeedLike, replicate_rng, resolve_seed
+from ..validation import check_rho
 from . import _kernels
-from .model import WellMixed, check_rho
+from .model import WellMixed
 from .observables import interface_density, patch_interface_weights
 
 __all__ = [
