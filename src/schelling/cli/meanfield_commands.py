@@ -38,7 +38,7 @@ def _meanfield(args: argparse.Namespace):
 
     model = _model(args)
     tr = integrate(model, args.rho, t_max=args.t_max, method=args.method, dt=args.dt,
-                   initial=args.initial)
+                   initial=args.initial, progress=None)
     if args.out:
         tr.save(args.out)
     slowest = None

@@ -33,6 +33,7 @@ from scipy.linalg import null_space
 from scipy.special import gammaln
 
 from ..errors import SchellingError
+from ..progress import bar
 from ..results import provenance, save
 from ..validation import check_rho
 from . import _meanfield_kernels as kern
@@ -431,6 +432,7 @@ def integrate(
     t_limit: float = DEFAULT_T_LIMIT,
     record: bool = True,
     symmetric: bool | None = None,
+    progress: bool | None = False,
 ) -> Trajectory:
     """Integrate the master equation (eq. 2) of Model A.
 
@@ -449,6 +451,8 @@ def integrate(
     initial : ``"well-mixed"`` (multinomial, the paper's start), ``"segregated"``, or
         an array of fractions.
     stop_when_settled : stop at equilibrium (default: when ``t_max`` is None).
+    progress : show a progress bar of the time reached (``None``: when stderr is a
+        terminal).
     symmetric : integrate on the A/B orbits (exact for an A/B-symmetric start, twice as
         fast); ``None`` (default) does so whenever the initial state is symmetric.
 
@@ -513,7 +517,10 @@ def integrate(
         targets.append(horizon)
     record_set = set(times.tolist())
     ti = 0
+    pbar = bar(total=None, desc=f"eq. (2) rho={rho:g}", enabled=progress, unit="t")
     while ti < len(targets):
+        pbar.set_postfix_str(f"t={t:.4g}", refresh=False)
+        pbar.update(0)
         target = targets[ti]
         if target <= t:
             if target in record_set:
@@ -551,6 +558,7 @@ def integrate(
                 rec_t.append(t)
                 rec_F.append(system.expand(y[:n]))
                 break
+    pbar.close()
     F_end = system.expand(y[:n])
     if not rec_t or rec_t[-1] != t:
         rec_t.append(t)
