@@ -25,7 +25,7 @@ from .meanfield import Method, Trajectory, integrate
 from .model import WellMixed
 
 #: The rho grid scanned upwards to bracket the first jammed -> segregated change.
-SCAN_GRID = np.concatenate([np.geomspace(0.002, 0.04, 6), np.arange(0.05, 0.951, 0.025)])
+SCAN_GRID = np.concatenate([np.geomspace(1e-5, 0.04, 13), np.arange(0.05, 0.951, 0.025)])
 MIN_TOL = 1e-11
 #: Longest run in a bisection; a run still in the bottleneck then is within ~1e-11 of rho_c.
 BISECTION_T_LIMIT = 2e7
@@ -121,9 +121,11 @@ def _scan_bracket(model: WellMixed, choice: IntegratorChoice, on_run: Callable[[
             last_jammed = float(rho)
         else:
             if last_jammed is None:
-                return None, float(rho), "segregates at every rho scanned (no jammed phase)"
+                return None, float(rho), (f"segregates at every rho scanned, down to "
+                                          f"rho = {SCAN_GRID[0]:g} (no jammed phase)")
             return last_jammed, float(rho), ""
-    return last_jammed, None, "jams at every rho scanned (no segregated phase)"
+    return last_jammed, None, (f"jams at every rho scanned, up to rho = {SCAN_GRID[-1]:g} "
+                               f"(no segregated phase)")
 
 
 def eigenvalue_estimate(model: WellMixed, rho_jammed: float, scale: float, *,

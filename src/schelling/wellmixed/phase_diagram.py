@@ -22,7 +22,7 @@ import xarray as xr
 from .. import __version__
 from ..errors import SchellingError
 from ..progress import bar
-from .jamming import jamming_point
+from .jamming import SCAN_GRID, jamming_point
 from .model import WellMixed
 
 
@@ -39,7 +39,7 @@ def _point(K: int, T: int, tol: float, method: str, dt: float) -> dict[str, Any]
     return {"K": K, "T": T, "rho_c": jp.rho_c, "has_transition": jp.has_transition,
             "bracket": list(jp.bracket) if jp.bracket else None, "note": jp.note,
             "tol": tol, "method": method, "dt": dt if method == "euler" else None,
-            "schelling_version": __version__}
+            "scan_min": float(SCAN_GRID[0]), "schelling_version": __version__}
 
 
 def _settings_key(p: dict[str, Any]) -> tuple:
@@ -93,6 +93,8 @@ def phase_diagram(K_max: int = 30, *, tol: float = 1e-6, method: str = "adaptive
     done: dict[tuple, dict[str, Any]] = {}
     if path is not None:
         for p in read_store(path):
+            if not p["has_transition"] and p.get("scan_min") != float(SCAN_GRID[0]):
+                continue  # "no transition" found with a coarser scan: look again
             done[_settings_key(p)] = p
     dt_key = dt if method == "euler" else None
     results = {(K, T): done[(K, T, tol, method, dt_key)] for K, T in todo
