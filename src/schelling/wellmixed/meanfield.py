@@ -447,7 +447,8 @@ def integrate(
         integrated to relative accuracy ``rtol`` (``atol`` is an absolute floor, 1e-30
         by default: the components that decide escape from the jammed state are
         1e-14 and smaller, SPEC). ``"euler"``: forward Euler with step ``dt``, the
-        paper's scheme; a ``dt`` so large that F goes negative is an error.
+        paper's scheme; a ``dt`` so large that F goes negative is an error. Euler
+        records at the step nearest each requested time (``t`` holds the step's time).
     initial : ``"well-mixed"`` (multinomial, the paper's start), ``"segregated"``, or
         an array of fractions.
     stop_when_settled : stop at equilibrium (default: when ``t_max`` is None).
@@ -522,7 +523,8 @@ def integrate(
         pbar.set_postfix_str(f"t={t:.4g}", refresh=False)
         pbar.update(0)
         target = targets[ti]
-        if target <= t:
+        reached = (round(target / dt) <= steps) if method == "euler" else (target <= t)
+        if reached:
             if target in record_set:
                 rec_t.append(t)
                 rec_F.append(system.expand(y[:n]))
@@ -538,18 +540,16 @@ def integrate(
                     f"rtol={rtol} cannot be met; loosen rtol"
                 )
         else:
-            remaining = round((target - t) / dt)
-            todo = max(1, min(check_every, remaining))
+            remaining = round(target / dt) - steps
+            todo = min(check_every, remaining)
             done = kern.euler_advance(y, t, todo, dt, *args)
             steps += done
-            t = t + done * dt
+            t = steps * dt  # no drift: Euler times are exact multiples of dt
             if np.any(y[:n] < 0):  # the kernel stopped at the first negative F
                 raise SchellingError(
                     f"the Euler step dt={dt} is too large: F went negative at t={t:.6g}; "
                     f"use a smaller dt (dt <= 0.1 is safe for K={model.K})"
                 )
-            if done == remaining:
-                t = target  # land exactly on the grid point
         if stop_when_settled:
             kern.rhs(y, *args, k)
             verdict = _settled(model, system.expand(y[:n]), float(np.max(np.abs(k[:n]))))
