@@ -109,6 +109,18 @@ def test_jacobian_matches_central_finite_differences(K, T):
     np.testing.assert_allclose(J, fd, atol=1e-9)
 
 
+def test_sparse_low_rank_jacobian_operator_equals_the_dense_jacobian():
+    from schelling.wellmixed.meanfield import jacobian_operator
+
+    model = WellMixed(20, 7)
+    F = random_state(model, 5)
+    J = jacobian(model, F)
+    Jop = jacobian_operator(model, F)
+    x = np.random.default_rng(1).standard_normal(model.n_states)
+    np.testing.assert_allclose(Jop @ x, J @ x, atol=1e-13)
+    np.testing.assert_allclose(Jop.rmatvec(x), J.T @ x, atol=1e-13)
+
+
 def test_jacobian_has_the_three_conservation_laws_as_left_null_vectors():
     J = jacobian(MODEL, random_state(MODEL, 2))
     S = MODEL.states

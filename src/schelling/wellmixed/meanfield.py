@@ -239,6 +239,34 @@ def jacobian(model: WellMixed, F: np.ndarray) -> np.ndarray:
     return J
 
 
+@lru_cache(maxsize=64)
+def _sparse_generators(model: WellMixed):
+    from scipy.sparse import csr_matrix
+
+    return tuple(csr_matrix(G) for G in _generators(model))
+
+
+def jacobian_operator(model: WellMixed, F: np.ndarray):
+    """The Jacobian of eq. (2) as a :class:`scipy.sparse.linalg.LinearOperator`.
+
+    ``J = S + U V^T`` with S sparse (at most 5 non-zeros per column) and U, V of rank
+    4 (:func:`jacobian`), so a product ``J @ x`` costs O(number of states) where the
+    dense matrix costs O(n^2): the form to use with Krylov methods for large K.
+    """
+    from scipy.sparse.linalg import LinearOperator
+
+    F = _check_F(model, F)
+    op = operators(model)
+    gens = _sparse_generators(model)
+    weights = (op.aK, op.bK, op.accA, op.accB)
+    S = sum((w @ F) * G for G, w in zip(gens, weights, strict=True))
+    U = np.column_stack([G @ F for G in gens])
+    V = np.column_stack(weights)
+    n = model.n_states
+    return LinearOperator((n, n), matvec=lambda x: S @ x + U @ (V.T @ x),
+                          rmatvec=lambda x: S.T @ x + V @ (U.T @ x), dtype=float)
+
+
 def conserved_eigenvalues(model: WellMixed, F: np.ndarray) -> np.ndarray:
     """Eigenvalues of the Jacobian on the subspace that keeps sum F, sum aF, sum bF fixed.
 
