@@ -129,12 +129,16 @@ def _phase_diagram(args: argparse.Namespace):
         by_K.setdefault(p["K"], {})[p["T"]] = p
     for K in sorted(by_K):
         row = "".join(f"{by_K[K][T]['rho_c']:9.5f}" if by_K[K][T]["rho_c"] is not None
-                      else f"{'-':>9}" for T in sorted(by_K[K]))
+                      else f"{'error' if 'error' in by_K[K][T] else '-':>9}"
+                      for T in sorted(by_K[K]))
         lines.append(f"  {K:>3d}    {row}")
-    claim_fail = [p for p in pdg.points if 2 * p["T"] < p["K"] and not p["has_transition"]]
+    errors = [p for p in pdg.points if "error" in p]
+    claim_fail = [p for p in pdg.points if 2 * p["T"] < p["K"] and p["has_transition"] is False]
     lines.append("  paper's claim (K >= 3, T < K/2 suffice): "
                  + ("holds on this grid" if not claim_fail else
                     "fails at " + ", ".join(f"(K={p['K']},T={p['T']})" for p in claim_fail)))
+    for p in errors:
+        lines.append(f"  K={p['K']}, T={p['T']} failed (rerun to retry): {p['error']}")
     if args.store:
         lines.append(f"  results kept in {args.store}")
     return "\n".join(lines), payload

@@ -41,13 +41,16 @@ from .model import WellMixed
 from .observables import patch_interface_weights
 
 Method = Literal["adaptive", "euler"]
-Outcome = Literal["jammed", "segregated", "undecided"]
+Outcome = Literal["jammed", "segregated", "mixed", "undecided"]
 
 #: Settling criteria (documented in :func:`integrate`).
 JAM_ETA = 0.05
 JAM_W_TOL = 1e-11
 SEG_W_MIN = 1e-6
 SETTLE_RATE_TOL = 1e-13
+NOISE_RATE_TOL = 1e-10  # a plateau of max|dF/dt| below this is round-off: settled
+NOISE_CHECKS = 20  # checks without halving max|dF/dt| that make a plateau
+MIXED_X = 0.25  # a flowing equilibrium with x above this is "mixed", not segregated
 DEFAULT_T_LIMIT = 1e8
 
 
@@ -359,7 +362,8 @@ class Trajectory:
     """A solution of eq. (2): recorded times, F(t) and its observables, and how it ended.
 
     ``outcome`` is ``"jammed"`` (settled on an absorbing state, W_A = W_B -> 0),
-    ``"segregated"`` (settled on an isolated equilibrium where agents still move)
+    ``"segregated"`` (settled on an isolated equilibrium where agents still move),
+    ``"mixed"`` (such a flowing equilibrium that stays well mixed, x >= 0.25)
     or ``"undecided"`` (the time ran out first). ``t_settle`` is the time at which
     the settling criterion was met (NaN if it was not); ``R_partial`` is
     ``integral_0^t_end (x - x_end) dt``, the relaxation time R of eq. (3) when the run
@@ -424,7 +428,8 @@ class Trajectory:
         save(self.to_xarray(), path)
 
 
-def _settled(model: WellMixed, F: np.ndarray, rate_norm: float) -> Outcome | None:
+def _settled(model: WellMixed, F: np.ndarray, rate_norm: float, plateau: bool = False
+             ) -> Outcome | None:
     """The documented settling criterion (see :func:`integrate`)."""
     op = operators(model)
     W = op.accA @ F + op.accB @ F
@@ -435,8 +440,8 @@ def _settled(model: WellMixed, F: np.ndarray, rate_norm: float) -> Outcome | Non
         if lam < 0 and W <= JAM_ETA * lam * lam:
             return "jammed"
         return None
-    if rate_norm < SETTLE_RATE_TOL:
-        return "segregated"
+    if rate_norm < SETTLE_RATE_TOL or (plateau and rate_norm < NOISE_RATE_TOL):
+        return "segregated" if op.wx @ F < MIXED_X else "mixed"
     return None
 
 
@@ -490,9 +495,13 @@ def integrate(
 
     - *jammed*: ``W <= 1e-11`` and the Perron-Frobenius rate of re-mobilisation
       ``lambda`` of the projected absorbing state (:func:`jammed_growth_rate`) is
-      negative with ``W <= 1e-3 lambda^2``: near a saddle-node the margin to escape
-      shrinks like lambda^2, so this keeps the verdict safe close to rho_c;
-    - *segregated*: ``W >= 1e-6`` (agents still move) and ``max |dF/dt| < 1e-13``.
+      negative with ``W <= 0.05 lambda^2``: near a saddle-node the margin to escape
+      shrinks like lambda^2 (for K = 9, T = 3, runs that do escape keep
+      ``W / lambda^2 >= 68`` while ``lambda < 0``, so 0.05 leaves a factor > 1000);
+    - *segregated*: ``W >= 1e-6`` (agents still move) and ``max |dF/dt| < 1e-13``, or
+      ``max |dF/dt| < 1e-10`` has stopped falling (20 checks without halving: the
+      round-off floor); *mixed* instead of segregated when such a flowing equilibrium
+      keeps ``x >= 0.25`` (large rho with T near K/2, where the threshold rarely binds).
     """
     rho = check_rho(rho)
     F0 = initial_state(model, rho, initial)
@@ -546,6 +555,7 @@ def integrate(
         targets.append(horizon)
     record_set = set(times.tolist())
     ti = 0
+    best_rate, stalled = math.inf, 0
     pbar = bar(total=None, desc=f"eq. (2) rho={rho:g}", enabled=progress, unit="t")
     while ti < len(targets):
         pbar.set_postfix_str(f"t={t:.4g}", refresh=False)
@@ -580,7 +590,13 @@ def integrate(
                 )
         if stop_when_settled:
             kern.rhs(y, *args, k)
-            verdict = _settled(model, system.expand(y[:n]), float(np.max(np.abs(k[:n]))))
+            rate_norm = float(np.max(np.abs(k[:n])))
+            if rate_norm < 0.5 * best_rate:
+                best_rate, stalled = rate_norm, 0
+            else:
+                stalled += 1
+            verdict = _settled(model, system.expand(y[:n]), rate_norm,
+                               plateau=stalled >= NOISE_CHECKS)
             if verdict is not None:
                 outcome, t_settle = verdict, t
                 rec_t.append(t)

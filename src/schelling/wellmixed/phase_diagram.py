@@ -34,8 +34,12 @@ def grid(K_max: int, K_min: int = 3) -> list[tuple[int, int]]:
 
 
 def _point(K: int, T: int, tol: float, method: str, dt: float) -> dict[str, Any]:
-    jp = jamming_point(WellMixed(K, T), tol=tol, method=method, dt=dt, eigen=False,
-                       progress=False)
+    try:
+        jp = jamming_point(WellMixed(K, T), tol=tol, method=method, dt=dt, eigen=False,
+                           progress=False)
+    except SchellingError as err:  # kept out of the store: a rerun tries again
+        return {"K": K, "T": T, "rho_c": None, "has_transition": None, "error": str(err),
+                "tol": tol, "method": method}
     return {"K": K, "T": T, "rho_c": jp.rho_c, "has_transition": jp.has_transition,
             "bracket": list(jp.bracket) if jp.bracket else None, "note": jp.note,
             "tol": tol, "method": method, "dt": dt if method == "euler" else None,
@@ -93,6 +97,8 @@ def phase_diagram(K_max: int = 30, *, tol: float = 1e-6, method: str = "adaptive
     done: dict[tuple, dict[str, Any]] = {}
     if path is not None:
         for p in read_store(path):
+            if "error" in p:
+                continue
             if not p["has_transition"] and p.get("scan_min") != float(SCAN_GRID[0]):
                 continue  # "no transition" found with a coarser scan: look again
             done[_settings_key(p)] = p
@@ -112,7 +118,7 @@ def phase_diagram(K_max: int = 30, *, tol: float = 1e-6, method: str = "adaptive
                 for fut in as_completed(futures):
                     p = fut.result()
                     results[(p["K"], p["T"])] = p
-                    if path is not None:
+                    if path is not None and "error" not in p:
                         path.parent.mkdir(parents=True, exist_ok=True)
                         with path.open("a") as fh:
                             fh.write(json.dumps(p) + "\n")
