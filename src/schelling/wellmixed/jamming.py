@@ -25,7 +25,7 @@ from .meanfield import Method, Trajectory, integrate
 from .model import WellMixed
 
 #: The rho grid scanned upwards to bracket the first jammed -> segregated change.
-SCAN_GRID = np.concatenate([np.geomspace(1e-5, 0.04, 13), np.arange(0.05, 0.951, 0.025)])
+SCAN_GRID = np.concatenate([np.geomspace(1e-4, 0.04, 12), np.arange(0.05, 0.951, 0.025)])
 MIN_TOL = 1e-11
 #: Longest run in a bisection; a run still in the bottleneck then is within ~1e-11 of rho_c.
 BISECTION_T_LIMIT = 2e7
