@@ -13,9 +13,9 @@ Model A with K = 9, T = 3. Three data sets, as in the paper's caption:
 L*L steps each for the lattice): a city below the transition freezes for good (detected
 exactly), one above it segregates; near rho_c a finite city unjams at a random time, hence the
 large error bars there, and the segregated lattice keeps coarsening slowly (its x at 2000 is
-~0.02, still falling). The FULL preset uses the paper's 100 samples for Model A and 50 for the
-lattice (whose runs cost ~50 times more), so that the whole reproduction stays near 5 minutes
-of two cores.
+~0.02, still falling). The FULL preset uses the paper's 100 samples for both Model A and the
+lattice (whose runs cost ~50 times more; the whole reproduction takes about 8 minutes of two
+cores).
 
 The jamming point rho_c is found twice, by bisection on the outcome of eq. (2): with the
 converged integrator (and its eigenvalue extrapolation, SPEC) and with forward Euler at the
@@ -77,7 +77,7 @@ class Settings:
     t_max: float = 1e4
     lattice_rho: tuple[float, ...] = _grid(0.02, 0.30, 0.01)
     lattice_L: int = 95
-    lattice_samples: int = 50
+    lattice_samples: int = 100
     lattice_t_max: float = 2000.0
     rho_c_tol: float = 1e-9
     rho_c_eigen: bool = True
