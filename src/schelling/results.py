@@ -9,6 +9,7 @@ that it survives a round trip through netCDF; :func:`read_provenance` decodes it
 from __future__ import annotations
 
 import json
+import math
 import os
 import tempfile
 from datetime import UTC, datetime
@@ -140,5 +141,32 @@ class Ensemble:
     def load(cls, path: str | os.PathLike[str]) -> Ensemble:
         return cls(load(path))
 
+    @property
+    def t(self) -> np.ndarray:
+        """The recorded times."""
+        return self.data["t"].values
+
     def __repr__(self) -> str:
         return f"{type(self).__name__}(\n{self.data!r}\n)"
+
+
+class InterfaceEnsemble(Ensemble):
+    """An :class:`Ensemble` recording the interface density ``x`` (replicate, t)."""
+
+    @property
+    def x(self) -> xr.DataArray:
+        """Interface density, dims (replicate, t)."""
+        return self.data["x"]
+
+    @property
+    def x_mean(self) -> xr.DataArray:
+        """Ensemble mean of x(t)."""
+        return self.x.mean("replicate")
+
+    @property
+    def x_sem(self) -> xr.DataArray:
+        """Standard error of the ensemble mean of x(t) (NaN for one replicate)."""
+        n = self.n_replicates
+        if n < 2:
+            return xr.full_like(self.x_mean, np.nan)
+        return self.x.std("replicate", ddof=1) / math.sqrt(n)

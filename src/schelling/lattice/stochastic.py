@@ -19,7 +19,7 @@ import xarray as xr
 
 from ..errors import SchellingError
 from ..progress import bar
-from ..results import Ensemble, provenance
+from ..results import InterfaceEnsemble, provenance
 from ..seeds import SeedLike, replicate_rng, resolve_seed
 from ..validation import check_rho
 from . import _kernels as K
@@ -222,7 +222,7 @@ def run_replicate(lattice: Lattice, rho: float, schedule: _Schedule, rng: np.ran
                 frozen=frozen, t_frozen=t_frozen, final=grid.reshape(L, L).copy())
 
 
-class LatticeEnsemble(Ensemble):
+class LatticeEnsemble(InterfaceEnsemble):
     """Replicate runs of a :class:`Lattice`: a Dataset with dims (replicate, t).
 
     Variables: ``x`` interface density, ``s`` segregation coefficient, ``unhappy`` fraction of
@@ -241,28 +241,6 @@ class LatticeEnsemble(Ensemble):
         keys = ("L", "T", "rule", "boundary", "neighbourhood", "radius", "wanted_share",
                 "wanted_count")
         return Lattice(**{k: params[k] for k in keys})
-
-    @property
-    def x(self) -> xr.DataArray:
-        """Interface density, dims (replicate, t)."""
-        return self.data["x"]
-
-    @property
-    def t(self) -> np.ndarray:
-        return self.data["t"].values
-
-    @property
-    def x_mean(self) -> xr.DataArray:
-        """Mean interface density over replicates, per t."""
-        return self.data["x"].mean("replicate")
-
-    @property
-    def x_sem(self) -> xr.DataArray:
-        """Standard error of :attr:`x_mean` (NaN for one replicate)."""
-        n = self.n_replicates
-        if n < 2:
-            return xr.full_like(self.x_mean, np.nan)
-        return self.data["x"].std("replicate", ddof=1) / math.sqrt(n)
 
     @property
     def x_final(self) -> np.ndarray:

@@ -42,7 +42,7 @@ import xarray as xr
 
 from ..errors import SchellingError
 from ..progress import bar
-from ..results import Ensemble, provenance
+from ..results import InterfaceEnsemble, provenance
 from ..seeds import SeedLike, replicate_rng, resolve_seed
 from ..validation import check_rho
 from . import _kernels
@@ -76,7 +76,7 @@ _RF_MAX_MOVES = 1 << 18  # moves per call of the rejection-free kernel (progress
 # ---------------------------------------------------------------------------------
 # the result
 # ---------------------------------------------------------------------------------
-class WellMixedEnsemble(Ensemble):
+class WellMixedEnsemble(InterfaceEnsemble):
     """Replicate runs of Model A: an xarray Dataset with dims (replicate, t, state).
 
     Variables: ``x`` (replicate, t), the patch-averaged interface density (SPEC);
@@ -87,27 +87,6 @@ class WellMixedEnsemble(Ensemble):
     The state coordinate carries ``a``, ``b``, ``v``. Attributes: the provenance,
     with ``n_A``, ``n_B``, ``rho_effective`` and ``jam_threshold``.
     """
-
-    @property
-    def x(self) -> xr.DataArray:
-        return self.data["x"]
-
-    @property
-    def t(self) -> np.ndarray:
-        return self.data["t"].values
-
-    @property
-    def x_mean(self) -> xr.DataArray:
-        """Ensemble mean of x(t)."""
-        return self.x.mean("replicate")
-
-    @property
-    def x_sem(self) -> xr.DataArray:
-        """Standard error of the ensemble mean of x(t) (NaN for one replicate)."""
-        n = self.n_replicates
-        if n < 2:
-            return xr.full_like(self.x_mean, np.nan)
-        return self.x.std("replicate", ddof=1) / math.sqrt(n)
 
     @property
     def unjamming_time(self) -> xr.DataArray:
