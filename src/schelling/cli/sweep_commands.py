@@ -57,7 +57,7 @@ def _assignments(items: list[str] | None, option: str, grid: bool) -> dict[str, 
 
 
 def _spec(args: argparse.Namespace):
-    from ..sweep.spec import SweepSpec, parse_toml, spec_from_options
+    from ..sweep.spec import SweepSpec, parse_toml, read_sweep_file, spec_from_options
 
     overrides = {
         "kind": args.kind,
@@ -76,12 +76,7 @@ def _spec(args: argparse.Namespace):
         data = spec_from_options(None, **overrides)
         return SweepSpec.from_dict(data)
     path = Path(args.file)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise SchellingError(f"no such sweep file: {str(path)!r}") from None
-    except (OSError, UnicodeDecodeError) as err:
-        raise SchellingError(f"cannot read sweep file {str(path)!r}: {err}") from None
+    text = read_sweep_file(path)
     spec = parse_toml(text, path=str(path))  # the file alone must be valid
     if not has_options:
         return spec

@@ -392,16 +392,20 @@ def parse_toml(text: str, *, path: str | None = None) -> SweepSpec:
         raise SchellingError(f"{where}: {err}") from None
 
 
-def load_spec(path: str | Path) -> SweepSpec:
-    """Read and validate a TOML sweep file."""
+def read_sweep_file(path: str | Path) -> str:
+    """The text of a sweep file, or a one-line error saying why it cannot be read."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        return path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise SchellingError(f"no such sweep file: {str(path)!r}") from None
     except (OSError, UnicodeDecodeError) as err:
         raise SchellingError(f"cannot read sweep file {str(path)!r}: {err}") from None
-    return parse_toml(text, path=str(path))
+
+
+def load_spec(path: str | Path) -> SweepSpec:
+    """Read and validate a TOML sweep file."""
+    return parse_toml(read_sweep_file(path), path=str(path))
 
 
 def spec_from_options(data: Mapping[str, Any] | None = None, *, kind: str | None = None,
