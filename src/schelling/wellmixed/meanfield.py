@@ -38,7 +38,7 @@ from ..results import provenance, save
 from ..validation import check_rho
 from . import _meanfield_kernels as kern
 from .model import WellMixed
-from .observables import patch_interface_weights
+from .observables import interface_density, patch_interface_weights
 
 Method = Literal["adaptive", "euler"]
 Outcome = Literal["jammed", "segregated", "mixed", "undecided"]
@@ -429,20 +429,24 @@ class Trajectory:
 
 
 def _settled(model: WellMixed, F: np.ndarray, rate_norm: float, plateau: bool = False
-             ) -> Outcome | None:
-    """The documented settling criterion (see :func:`integrate`)."""
+             ) -> tuple[Outcome | None, float]:
+    """The documented settling criterion (see :func:`integrate`).
+
+    Returns the verdict (None: not settled) and lambda_PF of F where it was needed
+    (NaN otherwise), so that the caller need not compute it again.
+    """
     op = operators(model)
     W = op.accA @ F + op.accB @ F
     if W < SEG_W_MIN:
         if W > JAM_W_TOL:
-            return None
+            return None, math.nan
         lam = jammed_growth_rate(model, F)
         if lam < 0 and W <= JAM_ETA * lam * lam:
-            return "jammed"
-        return None
+            return "jammed", lam
+        return None, lam
     if rate_norm < SETTLE_RATE_TOL or (plateau and rate_norm < NOISE_RATE_TOL):
-        return "segregated" if op.wx @ F < MIXED_X else "mixed"
-    return None
+        return ("segregated" if op.wx @ F < MIXED_X else "mixed"), math.nan
+    return None, math.nan
 
 
 def _default_record_times(t_max: float, t_first: float = 1e-2, per_decade: int = 40) -> np.ndarray:
@@ -556,6 +560,7 @@ def integrate(
     record_set = set(times.tolist())
     ti = 0
     best_rate, stalled = math.inf, 0
+    lam_end = math.nan  # lambda_PF of the state at the last settling check, if computed
     pbar = bar(total=None, desc=f"eq. (2) rho={rho:g}", enabled=progress, unit="t")
     while ti < len(targets):
         pbar.set_postfix_str(f"t={t:.4g}", refresh=False)
@@ -595,12 +600,13 @@ def integrate(
                 best_rate, stalled = rate_norm, 0
             else:
                 stalled += 1
-            verdict = _settled(model, system.expand(y[:n]), rate_norm,
-                               plateau=stalled >= NOISE_CHECKS)
+            F_now = system.expand(y[:n])
+            verdict, lam_end = _settled(model, F_now, rate_norm,
+                                        plateau=stalled >= NOISE_CHECKS)
             if verdict is not None:
                 outcome, t_settle = verdict, t
                 rec_t.append(t)
-                rec_F.append(system.expand(y[:n]))
+                rec_F.append(F_now)
                 break
     pbar.close()
     F_end = system.expand(y[:n])
@@ -609,19 +615,19 @@ def integrate(
         rec_F.append(F_end.copy())
     if outcome == "undecided" and not stop_when_settled:
         kern.rhs(y, *args, k)
-        verdict = _settled(model, F_end, float(np.max(np.abs(k[:n]))))
+        verdict, lam_end = _settled(model, F_end, float(np.max(np.abs(k[:n]))))
         outcome = verdict or "undecided"
     F_rec = np.array(rec_F)
-    from .observables import interface_density
-
     conserved = np.array([F_end.sum(), op.aK @ F_end, op.bK @ F_end])
     W_end = op.accA @ F_end + op.accB @ F_end
+    if math.isnan(lam_end) and W_end < SEG_W_MIN:
+        lam_end = jammed_growth_rate(model, F_end)
     return Trajectory(
         model=model, rho=rho, method=method, t=np.array(rec_t), F=F_rec,
         x=F_rec @ op.wx, x_pairs=np.asarray(interface_density(model, F_rec, kind="pairs")),
         W_A=F_rec @ op.accA, W_B=F_rec @ op.accB, outcome=outcome, t_settle=t_settle,
         t_end=t, F_end=F_end, x_integral=float(y[n]),
-        growth_rate=jammed_growth_rate(model, F_end) if W_end < SEG_W_MIN else math.nan,
+        growth_rate=lam_end if W_end < SEG_W_MIN else math.nan,
         conservation_error=float(np.max(np.abs(conserved - conserved0))), steps=steps,
         dt=dt if method == "euler" else None,
         rtol=rtol if method == "adaptive" else None,
