@@ -193,7 +193,6 @@ def jamming_point(
         )
     choice = IntegratorChoice(method, dt, rtol, atol, t_limit)
     count = 0
-    n_bisect = 0
     with bar(total=None, desc=f"rho_c K={model.K} T={model.T}", enabled=progress,
              unit="run") as pbar:
         def tick() -> None:
@@ -226,7 +225,6 @@ def jamming_point(
                 break
             tr = choice.run(model, mid)
             tick()
-            n_bisect += 1
             if tr.outcome == "undecided":
                 # Still in the saddle-node bottleneck at t_limit: mid lies within about
                 # (C / t_limit)^2 of rho_c. Close the bracket around it.
