@@ -10,7 +10,8 @@ formation in models of segregation", Phys. Rev. E 85, 041136 (2012).
 
 from __future__ import annotations
 
-__version__ = "0.1.0"
+#: The release. Bumped whenever a default changes the numbers a seed draws (CHANGELOG.md).
+__version__ = "0.2.0"
 
 import importlib
 from typing import Any
