@@ -31,6 +31,7 @@ extensions = [
     "sphinxarg.ext",
     "sphinx_copybutton",
     "schelling_docs",
+    "generated",
 ]
 
 source_suffix = {".rst": "restructuredtext", ".md": "myst-nb", ".ipynb": "myst-nb"}
