@@ -33,8 +33,9 @@ from pathlib import Path
 import numpy as np
 from scipy import ndimage
 
-from schelling.lattice import Lattice, phases, segregation_coefficient
+from schelling.lattice import Lattice, segregation_coefficient
 from schelling.lattice import _kernels as K
+from schelling.studies import lattice_phases as phases
 
 FOUR = np.array([[0, 1, 0], [1, 1, 1], [0, 1, 0]])
 

@@ -1,4 +1,4 @@
-"""Speed of the mean-field jamming point rho_c (issue 15, "Speed, second round").
+"""Speed of the mean-field jamming point rho_c.
 
 Targets (2 cores): rho_c(K=9, T=3) to 1e-9 in at most 2 s (the whole call of
 ``jamming_point``, numba compiled already); rho_c(K=30, T=10) to 1e-9 in at most 60 s.

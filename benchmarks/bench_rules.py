@@ -1,4 +1,4 @@
-"""Speed of Model A under move rules (issue 12), as ratios side by side in one run.
+"""Speed of Model A under move rules, as ratios side by side in one run.
 
 1. The right-hand side of eq. (2): the O(n) kernel of a factorising rule (the paper's threshold,
    logit moves against the tolerance) against the O(n^2) kernel of logit moves against the

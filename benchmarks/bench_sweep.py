@@ -23,12 +23,20 @@ import json
 import os
 import platform
 import shutil
+import sys
 import tempfile
 import time
 from pathlib import Path
 
-from schelling.seeds import task_seed
-from schelling.sweep import SweepSpec, get_kind, run
+# the test kinds live with the tests; every process of a sweep finds them the same way
+PLUGINS = str(Path(__file__).resolve().parents[1] / "tests" / "plugins")
+sys.path.insert(0, PLUGINS)
+os.environ["PYTHONPATH"] = os.pathsep.join(p for p in (PLUGINS, os.environ.get("PYTHONPATH"))
+                                           if p)
+os.environ["SCHELLING_SWEEP_PLUGINS"] = "schelling_test_kinds"
+
+from schelling.seeds import task_seed  # noqa: E402
+from schelling.sweep import SweepSpec, get_kind, run  # noqa: E402
 
 
 def spec(n_tasks: int, n_steps: int, seed: int = 1) -> SweepSpec:

@@ -1,11 +1,11 @@
-"""Cost of the finite-cities study (schelling.wellmixed.unjamming, figures.finite_cities).
+"""Cost of the finite-cities study (schelling.wellmixed.unjamming, studies.finite_cities).
 
 1. one city followed to its fate (t_max = 1e4, K = 9, T = 3): seconds of the rejection-free
    engine (follow_city, stopped once absorbed or unjammed) and of eq. (2) from its start
    (predict_fate), at rho = rho_c and rho = 0.08, for N = 1e2 .. 1e5;
 2. side by side in one run: following a city that unjams, against simulating the same city
    (same seed, same engine) all the way to t_max with ``simulate`` (what the early stop saves);
-3. the CPU time of the FULL settings of figures.finite_cities, estimated from (1) (cities per
+3. the CPU time of the FULL settings of studies.finite_cities, estimated from (1) (cities per
    N times the mean cost per city at rho_c and at rho_c + 0.6 N^-1/2), and the wall time on
    two workers.
 
@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 import schelling
-from schelling.figures import finite_cities
+from schelling.studies import finite_cities
 from schelling.wellmixed import WellMixed
 from schelling.wellmixed.unjamming import follow_city, predict_fate
 
@@ -117,7 +117,7 @@ def main() -> None:
                   f"moves), to t_max {r['to_t_max_s']:.3f} s ({r['moves_to_t_max']:.3g} "
                   f"moves): {r['speedup']:.1f}x")
     est = full_estimate(rows)
-    print(f"\nFULL settings of figures.finite_cities: {est['cities']} cities, about "
+    print(f"\nFULL settings of studies.finite_cities: {est['cities']} cities, about "
           f"{est['cpu_s'] / 60:.0f} CPU min, {est['wall_s_2_workers'] / 60:.0f} min wall on 2 "
           "workers (cost per city interpolated in log N from the table)")
     out = Path(__file__).parent / "results"

@@ -1,4 +1,4 @@
-"""The import graph of ``src/schelling`` runs one way: core < models < sweep < studies < presentation.
+"""The import graph of ``src/schelling`` runs one way: core < models < sweep < studies < figures.
 
 Every import is read with :mod:`ast` (module level and inside functions, relative imports
 resolved, ``importlib.import_module("...")`` with a literal name included) and checked for
@@ -36,11 +36,13 @@ EXEMPT = (ROOT,)
 
 @dataclass(frozen=True)
 class Edge:
-    """One import: ``source`` imports ``target`` at ``line`` (module names, dotted)."""
+    """One import: ``source`` imports ``target`` at ``line`` (module names, dotted);
+    ``resolved``: the module named exists (a broken import names a module that does not)."""
 
     source: str
     target: str
     line: int
+    resolved: bool = True
 
     def __str__(self) -> str:
         return f"{self.source} -> {self.target} (line {self.line})"
@@ -119,10 +121,11 @@ def imports_of(module: str, path: Path, known: set[str], root: str = ROOT) -> li
     for target, line in targets:
         if target != root and not target.startswith(root + "."):
             continue
+        resolved = target in known
         while target not in known and "." in target:  # an attribute of a module
             target = target.rsplit(".", 1)[0]
-        if target != module:
-            edges.append(Edge(module, target, line))
+        if target != module or not resolved:
+            edges.append(Edge(module, target, line, resolved))
     return edges
 
 
@@ -199,6 +202,7 @@ def violations(src: Path = SRC, root: str = ROOT) -> list[str]:
            for e in upward(edges)]
     out += [f"cycle: {' <-> '.join(c)}" for c in package_cycles(edges)]
     out += [f"facade: {e}" for e in facade_imports(edges, root)]
+    out += [f"unresolved: {e}" for e in edges if not e.resolved]
     return out
 
 
@@ -220,6 +224,10 @@ def test_imports_run_downward_only():
 
 def test_no_cycle_between_packages():
     assert [v for v in violations() if v.startswith("cycle")] == []
+
+
+def test_every_import_names_a_module_that_exists():
+    assert [v for v in violations() if v.startswith("unresolved")] == []
 
 
 def test_engines_do_not_import_their_facade():
@@ -264,6 +272,9 @@ def test_a_clean_tree_passes(tmp_path):
     # an engine importing its facade
     ("wellmixed/stochastic.py", "from .model import WellMixed\n",
      "facade: schelling.wellmixed.stochastic -> schelling.wellmixed.model"),
+    # a relative import one level short (a moved module): it names no module
+    ("report/build.py", "def f():\n    from .figures import fig1\n",
+     "unresolved: schelling.report.build -> schelling.report"),
     # ... or the folder's __init__ (which re-exports the facade)
     ("wellmixed/stochastic.py", "from . import WellMixed\n",
      "facade: schelling.wellmixed.stochastic -> schelling.wellmixed (line 1)"),
@@ -275,7 +286,8 @@ def test_the_checker_flags_a_planted_breach(tmp_path, where, text, expect):
 
 def test_the_checker_flags_a_planted_cycle(tmp_path):
     # two core modules importing each other: no layer is crossed, but the packages cycle
-    files = {**_CLEAN, "seeds.py": "from .results import x\n", "results.py": "from . import seeds\n"}
+    files = {**_CLEAN, "seeds.py": "from .results import x\n",
+             "results.py": "from . import seeds\n"}
     assert violations(_plant(tmp_path, files)) == ["cycle: schelling.results <-> schelling.seeds"]
 
 

@@ -11,8 +11,3 @@ from __future__ import annotations
 class SchellingError(ValueError):
     """Bad input or an impossible request, with a message a person can act on."""
 
-
-def require(condition: bool, message: str) -> None:
-    """Raise :class:`SchellingError` with ``message`` unless ``condition`` holds."""
-    if not condition:
-        raise SchellingError(message)

@@ -19,19 +19,8 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
+from ._json import jsonable as _jsonable
 from .errors import SchellingError
-
-
-def _jsonable(value: Any) -> Any:
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_jsonable(v) for v in value]
-    return value
 
 
 def provenance(

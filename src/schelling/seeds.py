@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from ._json import numpy_scalar
 from .errors import SchellingError
 
 SeedLike = int | np.random.SeedSequence | None
@@ -66,12 +67,7 @@ def replicate_rngs(seed: int, replicates: int, start: int = 0) -> list[np.random
 
 
 def _canonical(params: Mapping[str, Any]) -> str:
-    def default(obj: Any) -> Any:
-        if isinstance(obj, np.generic):
-            return obj.item()
-        raise TypeError(f"cannot hash parameter value {obj!r}")
-
-    return json.dumps(dict(params), sort_keys=True, default=default, separators=(",", ":"))
+    return json.dumps(dict(params), sort_keys=True, default=numpy_scalar, separators=(",", ":"))
 
 
 def task_key(params: Mapping[str, Any]) -> tuple[int, ...]:

@@ -52,6 +52,9 @@ BASE: dict[str, list[str]] = {
     "lattice-phases": ["--rule", "gauvin", "--quick", "--L", "10", "--replicates", "1",
                        "--workers", "1", "--out", "{tmp}/lp"],
     "explore": ["--no-browser", "--port", "8765"],
+    **{f"study {name}": ["--quick"] for name in ("finite-cities", "lattice-phases-gauvin",
+                                                 "lattice-jamming", "rule-variants",
+                                                 "phase-diagram")},
 }
 
 #: Commands that take the move-rule options (schelling.cli._rules).

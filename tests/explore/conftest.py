@@ -1,4 +1,4 @@
-"""Helpers for the explorer's tests: a websocket client that speaks its protocol."""
+"""What the explorer's tests share: a websocket client that speaks its protocol."""
 
 from __future__ import annotations
 

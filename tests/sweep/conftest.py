@@ -1,4 +1,4 @@
-"""Shared helpers for the sweep tests: small sweep files on the built-in test kinds."""
+"""What the sweep tests share: small sweep files on the test kinds (tests/plugins)."""
 
 from __future__ import annotations
 

@@ -126,7 +126,7 @@ def test_options_merge_over_a_file():
 
 
 def test_user_kind_by_import_path():
-    spec = SweepSpec.from_dict({"sweep": {"kind": "schelling.sweep.tasks:_fail", "seed": 1},
+    spec = SweepSpec.from_dict({"sweep": {"kind": "schelling_test_kinds:fail", "seed": 1},
                                 "fixed": {"x": 2, "fail_at": 0}})
     assert spec.stochastic
     from schelling.sweep import execute

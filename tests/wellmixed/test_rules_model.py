@@ -17,6 +17,7 @@ from schelling import rules
 from schelling.cli import main
 from schelling.errors import SchellingError
 from schelling.seeds import replicate_rng
+from schelling.studies.phase_diagram import model_at, phase_diagram
 from schelling.wellmixed import WellMixed, reference, stochastic
 from schelling.wellmixed.jamming import jamming_point
 from schelling.wellmixed.meanfield import (
@@ -28,7 +29,6 @@ from schelling.wellmixed.meanfield import (
     mobility,
     operators,
 )
-from schelling.wellmixed.phase_diagram import model_at, phase_diagram
 from schelling.wellmixed.stochastic import simulate
 
 PAPER = WellMixed(9, 3)

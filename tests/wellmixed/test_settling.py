@@ -113,7 +113,7 @@ def test_small_mobility_alone_does_not_make_a_jam(monkeypatch):
 
 
 class _CountedPlateau(mf._Settling):
-    """Wrong variant (the criterion before issue 10): a plateau is NOISE_CHECKS checks without
+    """Wrong variant (the earlier criterion): a plateau is NOISE_CHECKS checks without
     halving max |dF/dt|, however young the run."""
 
     def plateau(self, t: float) -> bool:

@@ -27,6 +27,7 @@ COMMAND_MODULES = [
     "schelling.cli.unjamming_commands",
     "schelling.cli.reproduce_commands",
     "schelling.cli.explore_commands",
+    "schelling.cli.study_commands",
 ]
 
 

@@ -10,8 +10,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-import numpy as np
-
+from .._json import jsonable
 from ..errors import SchellingError
 
 
@@ -81,18 +80,8 @@ class Parsers:
 
 
 def to_jsonable(value: Any) -> Any:
-    """Convert numpy scalars and arrays, tuples and non-finite floats for JSON."""
-    if isinstance(value, dict):
-        return {str(k): to_jsonable(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [to_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return to_jsonable(value.tolist())
-    if isinstance(value, np.generic):
-        value = value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
+    """Numpy values, tuples and non-finite floats made JSON-safe (``_json.jsonable``)."""
+    return jsonable(value, finite=True)
 
 
 def run_command(args: argparse.Namespace) -> int:

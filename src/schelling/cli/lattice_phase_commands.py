@@ -21,8 +21,8 @@ from ._common import Parsers, positive_int, seed_arg
 
 
 def _gauvin(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
-    from ..lattice import phases as P
     from ..results import save
+    from ..studies import lattice_phases as P
 
     settings = P.GAUVIN_QUICK if args.quick else P.GAUVIN
     changes = {k: v for k, v in (("L", args.L), ("replicates", args.replicates),
@@ -66,7 +66,7 @@ def _gauvin(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
 
 
 def _label(T: float) -> str:
-    from ..lattice.phases import tolerance_label
+    from ..studies.lattice_phases import tolerance_label
 
     return tolerance_label(T) if math.isfinite(T) else "-"
 
@@ -109,7 +109,7 @@ def _figure(ds: Any, path: str) -> str:
 
 
 def _twin(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
-    from ..lattice import jamming as J
+    from ..studies import lattice_jamming as J
 
     settings = J.TWIN_QUICK if args.quick else J.TWIN
     changes = {k: v for k, v in (("replicates", args.replicates),) if v is not None}

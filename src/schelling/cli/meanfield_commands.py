@@ -33,9 +33,6 @@ def wellmixed_model(args: argparse.Namespace):
     return WellMixed(K=args.K, rule=rule_from_args(args), phi=phi_from_args(args))
 
 
-_model = wellmixed_model
-
-
 def _add_model(p: argparse.ArgumentParser) -> None:
     p.add_argument("--K", type=int, default=9, help="residences per patch (default 9)")
     add_rule_arguments(p)
@@ -57,7 +54,7 @@ def _meanfield(args: argparse.Namespace):
     from ..wellmixed.meanfield import integrate
     from ..wellmixed.steady import end_state
 
-    model = _model(args)
+    model = wellmixed_model(args)
     check_meanfield(model.K, args.t_max, args.dt)
     tr = integrate(model, args.rho, t_max=args.t_max, method=args.method, dt=args.dt,
                    initial=args.initial, progress=None)
@@ -92,7 +89,7 @@ def _meanfield(args: argparse.Namespace):
 def _jamming(args: argparse.Namespace):
     from ..wellmixed.jamming import jamming_point
 
-    model = _model(args)
+    model = wellmixed_model(args)
     _check_tol(args.tol)
     jp = jamming_point(model, tol=args.tol, method=args.method, dt=args.dt,
                        eigen=not args.no_eigen)
@@ -135,7 +132,7 @@ def _relaxation(args: argparse.Namespace):
         raise SchellingError("--points must be at least 2")
     check_at_most("--points", args.points, MAX_POINTS)
     _check_tol(args.tol)
-    model = _model(args)
+    model = wellmixed_model(args)
     deltas = np.geomspace(args.delta_min, args.delta_max, args.points)
     fit = relaxation_times(model, deltas, method=args.method, dt=args.dt, tol=args.tol)
     limit = _limit(fit, args.tol)
@@ -158,7 +155,7 @@ def _relaxation(args: argparse.Namespace):
 
 
 def _phase_diagram(args: argparse.Namespace):
-    from ..wellmixed.phase_diagram import phase_diagram
+    from ..studies.phase_diagram import phase_diagram
 
     _check_tol(args.tol)
     check_meanfield(args.K_max, dt=args.dt)

@@ -3,10 +3,10 @@
 A sweep is a TOML file (see ``examples/``), or the same options given here::
 
     schelling sweep run examples/sweep_meanfield.toml --out runs/mf
-    schelling sweep run --kind test.random_walk --set n_steps=50 \\
-        --grid 'drift=[0, 0.5]' --grid sigma=0.5:1.5:3 --replicates 4 --seed 1 --out runs/rw
-    schelling sweep status runs/rw
-    schelling sweep collect runs/rw --format csv
+    schelling sweep run --kind wellmixed.simulate --set K=9 --set T=3 --set N=200 \\
+        --set t_max=50 --grid 'rho=[0.05, 0.1]' --replicates 4 --seed 1 --out runs/wm
+    schelling sweep status runs/wm
+    schelling sweep collect runs/wm --format csv
 
 Values take TOML syntax (``0.5``, ``"euler"`` or just ``euler``, ``[1, 2]``,
 ``{start = 0, stop = 1, num = 11}``); ``START:STOP:NUM`` is a range of NUM
@@ -58,6 +58,7 @@ def _assignments(items: list[str] | None, option: str, grid: bool) -> dict[str, 
 
 
 def _spec(args: argparse.Namespace):
+    from .. import studies  # noqa: F401  (registers the studies' sweep kinds)
     from ..sweep.spec import SweepSpec, parse_toml, read_sweep_file, spec_from_options
 
     overrides = {
@@ -102,6 +103,7 @@ def _run(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
 
 
 def _status(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
+    from .. import studies  # noqa: F401  (registers the studies' sweep kinds)
     from ..sweep import status
 
     result = status(args.directory)
@@ -109,6 +111,7 @@ def _status(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
 
 
 def _collect(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
+    from .. import studies  # noqa: F401  (registers the studies' sweep kinds)
     from ..sweep import collect
 
     result = collect(args.directory, format=args.format)
@@ -116,6 +119,7 @@ def _collect(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
 
 
 def _kinds(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
+    from .. import studies  # noqa: F401  (registers the studies' sweep kinds)
     from ..sweep.tasks import REQUIRED, kinds
 
     lines = []

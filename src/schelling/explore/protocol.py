@@ -28,6 +28,7 @@ import struct
 from collections.abc import Callable
 from typing import Any
 
+from .._json import jsonable as _jsonable
 from ..errors import SchellingError
 
 FRAME = 1
@@ -139,16 +140,8 @@ def parse_message(text: Any) -> tuple[str, dict[str, Any]]:
 
 
 def jsonable(value: Any) -> Any:
-    """Plain JSON: NaN and infinities become null (JavaScript's JSON.parse rejects NaN)."""
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        return {str(k): jsonable(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [jsonable(v) for v in value]
-    if hasattr(value, "item"):  # numpy scalars
-        return jsonable(value.item())
-    return value
+    """Plain JSON: NaN and infinities become null (:func:`schelling._json.jsonable`)."""
+    return _jsonable(value, finite=True)
 
 
 def dumps(obj: Any) -> str:

@@ -187,7 +187,7 @@ class Run(ABC):
 
 
 # ---------------------------------------------------------------------------------------
-class LatticeRun(Run):
+class LatticeLiveRun(Run):
     model = "lattice"
 
     def __init__(self, params: dict[str, Any]) -> None:
@@ -603,7 +603,7 @@ class RingRun(Run):
                 "t_shown": self.t}
 
 
-RUNS: dict[str, type[Run]] = {"lattice": LatticeRun, "wellmixed": WellMixedRun,
+RUNS: dict[str, type[Run]] = {"lattice": LatticeLiveRun, "wellmixed": WellMixedRun,
                               "ring": RingRun}
 
 

@@ -180,6 +180,22 @@ def compute(*, quick: bool = False, seed: SeedLike = 1, progress: bool | None = 
     s = resolve_settings(FIGURE, QUICK if quick else FULL, settings, overrides)
     s.validate()
     seed = resolve_seed(seed)
+    res = run_tasks(_tasks(s, seed), workers=workers, progress=progress, desc="Fig. 1")
+    ds = _dataset(s, seed, res)
+    euler_dts = s.euler_dt if s.euler_tol is not None else ()
+    if euler_dts:
+        euler = [res[("rho_c_euler", dt)] for dt in euler_dts]
+        ds["rho_c_euler"] = ("euler_dt", np.array([e["rho_c"] for e in euler]),
+                             {"long_name": "rho_c of eq. (2) with forward Euler at this step"})
+        ds["rho_c_euler_lo"] = ("euler_dt", np.array([e["bracket"][0] for e in euler]))
+        ds["rho_c_euler_hi"] = ("euler_dt", np.array([e["bracket"][1] for e in euler]))
+        ds = ds.assign_coords(euler_dt=np.array(euler_dts, dtype=float))
+    ds.attrs.update(_attrs(s, seed, res["rho_c"], ds))
+    return ds
+
+
+def _tasks(s: Settings, seed: int) -> list[Task]:
+    """The tasks of Fig. 1: rho_c, the mean-field curve, Euler's rho_c, the simulations."""
     K, T = s.K, s.T
     tasks = [Task("rho_c", _task_rho_c, dict(K=K, T=T, method="adaptive", dt=0.01,
                                              tol=s.rho_c_tol, eigen=s.rho_c_eigen), cost=15.0),
@@ -203,8 +219,11 @@ def compute(*, quick: bool = False, seed: SeedLike = 1, progress: bool | None = 
                                samples=s.lattice_samples, seed=sd),
                           cost=s.lattice_samples * s.lattice_L**2 * s.lattice_t_max * 2e-8
                           * (1.0 if rho > 0.1 else 0.05)))
-    res = run_tasks(tasks, workers=workers, progress=progress, desc="Fig. 1")
+    return tasks
 
+
+def _dataset(s: Settings, seed: int, res: dict[Any, Any]) -> xr.Dataset:
+    """The curves and the runs of Fig. 1 as a Dataset (the Euler steps added by compute)."""
     x_sim = np.stack([res[("sim", r)]["x"] for r in s.rho_sim])
     x_lat = np.stack([res[("lattice", r)]["x"] for r in s.lattice_rho])
     frozen = np.stack([res[("lattice", r)]["frozen"] for r in s.lattice_rho])
@@ -242,14 +261,12 @@ def compute(*, quick: bool = False, seed: SeedLike = 1, progress: bool | None = 
                 "sample": np.arange(s.samples), "rho_lattice": np.array(s.lattice_rho),
                 "lattice_sample": np.arange(s.lattice_samples)},
     )
-    if euler_dts:
-        euler = [res[("rho_c_euler", dt)] for dt in euler_dts]
-        ds["rho_c_euler"] = ("euler_dt", np.array([e["rho_c"] for e in euler]),
-                             {"long_name": "rho_c of eq. (2) with forward Euler at this step"})
-        ds["rho_c_euler_lo"] = ("euler_dt", np.array([e["bracket"][0] for e in euler]))
-        ds["rho_c_euler_hi"] = ("euler_dt", np.array([e["bracket"][1] for e in euler]))
-        ds = ds.assign_coords(euler_dt=np.array(euler_dts, dtype=float))
-    jp = res["rho_c"]
+    return ds
+
+
+def _attrs(s: Settings, seed: int, jp: dict[str, Any], ds: xr.Dataset) -> dict[str, Any]:
+    """The provenance and the numbers of Fig. 1 (rho_c and its bracket, the transitions)."""
+    K, T = s.K, s.T
     extra: dict[str, Any] = {
         "rho_c": jp["rho_c"], "rho_c_lo": jp["bracket"][0], "rho_c_hi": jp["bracket"][1],
         "rho_c_eigen": jp["eigen"], "rho_c_eigen_truncated": jp["eigen_truncated"],
@@ -258,7 +275,7 @@ def compute(*, quick: bool = False, seed: SeedLike = 1, progress: bool | None = 
                                              TRANSITION_LEVEL),
         "transition_level": TRANSITION_LEVEL,
     }
-    ds.attrs.update(figure_attrs(
+    return figure_attrs(
         FIGURE, s, seed, preset_name(s, FULL, QUICK),
         engine="mean field: adaptive Dormand-Prince (and Euler for rho_c_euler); Model A: "
                "auto (micro or rejection-free); lattice: twin rule",
@@ -266,8 +283,7 @@ def compute(*, quick: bool = False, seed: SeedLike = 1, progress: bool | None = 
                 f"patches at t = {s.t_max:g} (circles, {s.samples} runs a point), the lattice "
                 f"L = {s.lattice_L} at t = {s.lattice_t_max:g} (grey squares, "
                 f"{s.lattice_samples} runs a point); error bars one standard deviation",
-        **extra))
-    return ds
+        **extra)
 
 
 # ----------------------------------------------------------------------------------------

@@ -1,12 +1,12 @@
 """Beyond the paper: the lattice's phase diagram in the style of Gauvin, Vannimenus and Nadal
 (2009), and where the twin lattice jams.
 
-``compute(...) -> Dataset`` runs :func:`schelling.lattice.phases.phase_diagram` (through a
+``compute(...) -> Dataset`` runs :func:`schelling.studies.lattice_phases.phase_diagram` (through a
 resumable sweep folder when ``out`` is given); ``draw(ds, ax=None) -> Axes`` draws the regimes
 over (tolerance T, vacancy density rho) with their thresholds on top. ``draw_s`` draws <s>
 against T at a few densities (their Fig. 3), ``draw_fluctuations`` the fluctuations of s.
 ``compute_twin`` / ``draw_twin`` / ``draw_geometry``: rho_c(L) of the twin lattice and the
-neighbourhood-geometry control (:mod:`schelling.lattice.jamming`).
+neighbourhood-geometry control (:mod:`schelling.studies.lattice_jamming`).
 """
 
 from __future__ import annotations
@@ -19,8 +19,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import xarray as xr
 
-from ..lattice import jamming as _jamming
-from ..lattice import phases as _phases
+from ..studies import lattice_jamming as _jamming
+from ..studies import lattice_phases as _phases
 from . import _style
 
 if TYPE_CHECKING:
@@ -35,7 +35,7 @@ def compute(*, quick: bool = False, seed: int = _phases.DEFAULT_SEED,
             settings: _phases.PhaseSettings | None = None,
             out: str | os.PathLike[str] | None = None, workers: int | None = None,
             progress: bool | None = None, **overrides: Any) -> xr.Dataset:
-    """The phase diagram's data (:func:`schelling.lattice.phases.phase_diagram`): the
+    """The phase diagram's data (:func:`schelling.studies.lattice_phases.phase_diagram`): the
     ``GAUVIN`` settings (``GAUVIN_QUICK`` with ``quick``), with fields replaced by
     ``overrides``."""
     base = settings or (_phases.GAUVIN_QUICK if quick else _phases.GAUVIN)
@@ -134,7 +134,7 @@ def compute_twin(*, quick: bool = False, seed: int = _phases.DEFAULT_SEED,
                  out: str | os.PathLike[str] | None = None, workers: int | None = None,
                  progress: bool | None = None, **overrides: Any) -> xr.Dataset:
     """rho_c(L) of the twin lattice and the geometry control
-    (:func:`schelling.lattice.jamming.twin_jamming`), as a Dataset."""
+    (:func:`schelling.studies.lattice_jamming.twin_jamming`), as a Dataset."""
     base = _jamming.TWIN_QUICK if quick else _jamming.TWIN
     return _jamming.twin_jamming(base.with_(**overrides), seed=seed, out=out, workers=workers,
                                  progress=progress).data

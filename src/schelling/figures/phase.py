@@ -4,7 +4,7 @@ The paper (section II) notes that "further numerical results suggest that the co
 K >= 3 and T < K/2 are sufficient" for the jamming transition. This figure shows rho_c for every
 3 <= K <= 30 and 1 <= T <= K/2 (the edge T = K/2 included): bisection on the outcome of
 eq. (2) from the well-mixed start, converged adaptive integrator, brackets of width 1e-6
-(:func:`schelling.wellmixed.phase_diagram.phase_diagram`).
+(:func:`schelling.studies.phase_diagram.phase_diagram`).
 
 By default the figure is drawn from the data that ship with the package
 (``schelling/data/phase-diagram-K30.jsonl``, computed by ``schelling phase-diagram --K-max 30``);
@@ -83,7 +83,7 @@ def compute(*, quick: bool = False, seed: SeedLike = None, progress: bool | None
     s = resolve_settings(FIGURE, QUICK if quick else FULL, settings, overrides)
     s.validate()
     if s.recompute:
-        from ..wellmixed.phase_diagram import phase_diagram
+        from ..studies.phase_diagram import phase_diagram
 
         points = phase_diagram(s.K_max, K_min=s.K_min, tol=s.tol, workers=workers,
                                progress=progress).points

@@ -18,7 +18,7 @@ site has its own block of 9, overlapping its neighbours' blocks. Running the sam
 orders the geometries by how closed a neighbourhood is, measured by its clustering
 coefficient C (the share of pairs of a site's neighbours that are neighbours themselves:
 1 for blocks, 3/7 for Moore, about 7/n for a random graph), and measures the jamming point
-of each (:mod:`schelling.lattice.jamming`).
+of each (:mod:`schelling.studies.lattice_jamming`).
 """
 
 from __future__ import annotations

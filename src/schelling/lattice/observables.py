@@ -12,10 +12,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import SchellingError
-from .model import Lattice
+from .definition import LatticeParams
 
 
-def check_grid(lattice: Lattice, grid: np.ndarray) -> np.ndarray:
+def check_grid(lattice: LatticeParams, grid: np.ndarray) -> np.ndarray:
     """Validate a city: an L x L array of 0 (vacant), 1 (A) and 2 (B); returned as int8."""
     grid = np.asarray(grid)
     if grid.shape != (lattice.L, lattice.L):
@@ -27,7 +27,7 @@ def check_grid(lattice: Lattice, grid: np.ndarray) -> np.ndarray:
     return grid.astype(np.int8)
 
 
-def _shifted(lattice: Lattice, mask: np.ndarray, dy: int, dx: int) -> np.ndarray:
+def _shifted(lattice: LatticeParams, mask: np.ndarray, dy: int, dx: int) -> np.ndarray:
     """out[y, x] = mask[y + dy, x + dx], wrapped (periodic) or 0 beyond a free edge."""
     if lattice.periodic:
         return np.roll(mask, shift=(-dy, -dx), axis=(0, 1))
@@ -41,7 +41,7 @@ def _shifted(lattice: Lattice, mask: np.ndarray, dy: int, dx: int) -> np.ndarray
     return out
 
 
-def neighbour_counts(lattice: Lattice, grid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def neighbour_counts(lattice: LatticeParams, grid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(nA, nB): the number of A and of B agents among the neighbours of every site."""
     grid = check_grid(lattice, grid)
     isA = (grid == 1).astype(np.int64)
@@ -54,7 +54,7 @@ def neighbour_counts(lattice: Lattice, grid: np.ndarray) -> tuple[np.ndarray, np
     return nA, nB
 
 
-def interface_density(lattice: Lattice, grid: np.ndarray) -> float:
+def interface_density(lattice: LatticeParams, grid: np.ndarray) -> float:
     """Interface density x: the fraction of occupied neighbour pairs whose agents differ.
 
     docs/conventions.md, "Lattice rules". Pairs are unordered pairs of sites that are neighbours
@@ -68,7 +68,7 @@ def interface_density(lattice: Lattice, grid: np.ndarray) -> float:
     return float(unlike / occupied) if occupied else float("nan")
 
 
-def cluster_sizes(lattice: Lattice, grid: np.ndarray) -> np.ndarray:
+def cluster_sizes(lattice: LatticeParams, grid: np.ndarray) -> np.ndarray:
     """Sizes of the like-type 4-connected clusters (across the edges if periodic)."""
     from scipy import ndimage  # imported here: it takes a while, and the engine needs it not
 
@@ -102,7 +102,7 @@ def cluster_sizes(lattice: Lattice, grid: np.ndarray) -> np.ndarray:
     return np.concatenate(sizes) if sizes else np.zeros(0, dtype=np.int64)
 
 
-def segregation_coefficient(lattice: Lattice, grid: np.ndarray) -> float:
+def segregation_coefficient(lattice: LatticeParams, grid: np.ndarray) -> float:
     """Gauvin, Vannimenus and Nadal's segregation coefficient.
 
     docs/conventions.md, "Lattice rules".
@@ -119,7 +119,7 @@ def segregation_coefficient(lattice: Lattice, grid: np.ndarray) -> float:
     return float(2.0 * (sizes.astype(float) ** 2).sum() / float(n_agents) ** 2)
 
 
-def unhappy_fraction(lattice: Lattice, grid: np.ndarray) -> float:
+def unhappy_fraction(lattice: LatticeParams, grid: np.ndarray) -> float:
     """The fraction of agents for whom the rule's test of contentment fails where they stand
     (:attr:`Lattice.contentment_table`; NaN for a rule without one).
 
@@ -156,7 +156,7 @@ class AcceptableVacancies:
         return self.A == 0 and self.B == 0
 
 
-def acceptable_vacancies(lattice: Lattice, grid: np.ndarray) -> AcceptableVacancies:
+def acceptable_vacancies(lattice: LatticeParams, grid: np.ndarray) -> AcceptableVacancies:
     """Count the vacancies to which some A agent and some B agent would move (NumPy).
 
     From the rule's tables (:meth:`schelling.rules.Rule.neighbourhood_tables`): an agent of type

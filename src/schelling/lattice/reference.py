@@ -14,10 +14,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .model import Lattice
+from .definition import LatticeParams
 
 
-def neighbours(lattice: Lattice, y: int, x: int) -> list[tuple[int, int]]:
+def neighbours(lattice: LatticeParams, y: int, x: int) -> list[tuple[int, int]]:
     """The neighbour sites of (y, x): wrapped if periodic, dropped beyond a free edge."""
     L = lattice.L
     out = []
@@ -30,7 +30,7 @@ def neighbours(lattice: Lattice, y: int, x: int) -> list[tuple[int, int]]:
     return out
 
 
-def counts_at(lattice: Lattice, grid: np.ndarray, y: int, x: int, t: int,
+def counts_at(lattice: LatticeParams, grid: np.ndarray, y: int, x: int, t: int,
               exclude: tuple[int, int] | None = None) -> tuple[int, int]:
     """(like, unlike) for an agent of type t at (y, x), not counting the site ``exclude``."""
     like = unlike = 0
@@ -45,7 +45,7 @@ def counts_at(lattice: Lattice, grid: np.ndarray, y: int, x: int, t: int,
     return like, unlike
 
 
-def probability(lattice: Lattice, grid: np.ndarray, i: tuple[int, int],
+def probability(lattice: LatticeParams, grid: np.ndarray, i: tuple[int, int],
                 j: tuple[int, int]) -> float:
     """The probability that the agent at i moves to the vacancy j: the rule's, for the
     composition of i's neighbours and that of j's neighbours after the move (i vacant)."""
@@ -55,13 +55,13 @@ def probability(lattice: Lattice, grid: np.ndarray, i: tuple[int, int],
     return lattice.move_rule.acceptance(t - 1, origin, destination)
 
 
-def would_accept(lattice: Lattice, grid: np.ndarray, i: tuple[int, int],
+def would_accept(lattice: LatticeParams, grid: np.ndarray, i: tuple[int, int],
                  j: tuple[int, int]) -> bool:
     """Would the agent at i move to the vacancy j with a positive probability?"""
     return probability(lattice, grid, i, j) > 0.0
 
 
-def may_leave(lattice: Lattice, grid: np.ndarray, y: int, x: int) -> bool:
+def may_leave(lattice: LatticeParams, grid: np.ndarray, y: int, x: int) -> bool:
     """Sweep schedule: does the agent at (y, x) draw a vacancy when activated? Iff its origin
     factor is positive (a rule that does not factorise: iff some move from its composition
     has a positive probability)."""
@@ -75,7 +75,7 @@ def may_leave(lattice: Lattice, grid: np.ndarray, y: int, x: int) -> bool:
                for a in range(n + 1) for b in range(n + 1 - a))
 
 
-def is_frozen(lattice: Lattice, grid: np.ndarray) -> bool:
+def is_frozen(lattice: LatticeParams, grid: np.ndarray) -> bool:
     """Does no (agent, vacancy) move have a positive probability? (all pairs, brute force)"""
     agents = list(zip(*np.nonzero(grid)))
     vacancies = list(zip(*np.nonzero(grid == 0)))
@@ -102,7 +102,7 @@ class PairsResult:
     frozen: bool
 
 
-def run_pairs(lattice: Lattice, grid: np.ndarray, n_attempts: int,
+def run_pairs(lattice: LatticeParams, grid: np.ndarray, n_attempts: int,
               rng: np.random.Generator) -> PairsResult:
     """``n_attempts`` steps of the random-pair schedule (see ``_kernels.run_pairs``)."""
     grid = np.array(grid, dtype=np.int8)
@@ -124,7 +124,7 @@ def run_pairs(lattice: Lattice, grid: np.ndarray, n_attempts: int,
     return PairsResult(grid, accepted, n_attempts, False)
 
 
-def is_unhappy(lattice: Lattice, grid: np.ndarray, y: int, x: int) -> bool:
+def is_unhappy(lattice: LatticeParams, grid: np.ndarray, y: int, x: int) -> bool:
     """Does the rule's test of contentment fail for the agent at (y, x)?"""
     t = int(grid[y, x])
     like, unlike = counts_at(lattice, grid, y, x, t)
@@ -138,7 +138,7 @@ class SweepsResult:
     frozen: bool
 
 
-def run_sweeps(lattice: Lattice, grid: np.ndarray, n_sweeps: int,
+def run_sweeps(lattice: LatticeParams, grid: np.ndarray, n_sweeps: int,
                rng: np.random.Generator) -> SweepsResult:
     """``n_sweeps`` sweeps of the sweep schedule (see ``_kernels.run_sweeps``).
 

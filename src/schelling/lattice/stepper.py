@@ -11,7 +11,7 @@ observables agree number for number (tested). Time units as in the engine
 from __future__ import annotations
 
 from ..seeds import SeedLike
-from .model import Lattice
+from .definition import LatticeParams
 from .stochastic import LatticeObservation, LatticeRun
 
 __all__ = ["LatticeObservation", "LatticeStepper"]
@@ -20,7 +20,7 @@ __all__ = ["LatticeObservation", "LatticeStepper"]
 class LatticeStepper(LatticeRun):
     """Replicate ``replicate`` of ``lattice.simulate(rho, ..., seed=seed)``, step by step."""
 
-    def __init__(self, lattice: Lattice, rho: float, seed: SeedLike = None,
+    def __init__(self, lattice: LatticeParams, rho: float, seed: SeedLike = None,
                  replicate: int = 0) -> None:
         super().__init__(lattice)
         self.start(rho, seed, replicate)

@@ -37,10 +37,10 @@ from ..seeds import SeedLike, replicate_rng, resolve_seed
 from ..validation import check_lattice_simulation, check_rho
 from . import _kernels as K
 from ._tables import MOVERS, ORIGIN_FREE, T_M, T_OCCUPIED, T_U, T_UNLIKE, T_W
-from .model import Lattice
+from .definition import LatticeParams
 
 
-def agent_counts(lattice: Lattice, rho: float) -> tuple[int, int]:
+def agent_counts(lattice: LatticeParams, rho: float) -> tuple[int, int]:
     """(N_A, N_B) of a random city (:func:`schelling.rules.agent_numbers`): round((1-rho)/2 L^2)
     each for equal groups, else round(phi (1-rho) L^2) and round((1-phi)(1-rho) L^2). At least
     one agent of each type and one vacancy are needed."""
@@ -67,7 +67,7 @@ def _generator(seed: SeedLike | np.random.Generator) -> np.random.Generator:
     return np.random.default_rng(resolve_seed(seed))
 
 
-def random_city(lattice: Lattice, rho: float, seed: SeedLike | np.random.Generator = None
+def random_city(lattice: LatticeParams, rho: float, seed: SeedLike | np.random.Generator = None
                 ) -> np.ndarray:
     """A random initial city: :func:`agent_counts` agents of each type placed uniformly.
 
@@ -107,6 +107,7 @@ class LatticeObservation:
 class LatticeRun:
     """One run of a :class:`Lattice`, advanced in chunks: the engine :func:`simulate` drives.
 
+    >>> from schelling import Lattice
     >>> lat = Lattice(50)
     >>> run = lat.run().start(rho=0.2, seed=1)   # replicate 0 of seed 1, as simulate draws it
     >>> moved = run.advance(10 * lat.n_sites)    # 10 units of time (attempts; sweeps: sweeps)
@@ -132,8 +133,8 @@ class LatticeRun:
     :meth:`start_city`) reuses them, so many short runs pay for them once.
     """
 
-    def __init__(self, lattice: Lattice) -> None:
-        if not isinstance(lattice, Lattice):
+    def __init__(self, lattice: LatticeParams) -> None:
+        if not isinstance(lattice, LatticeParams):
             raise SchellingError(f"lattice must be a Lattice; got {lattice!r}")
         self.lattice = lattice
         tab = lattice.tables
@@ -382,7 +383,7 @@ class _Schedule:
 S_SITE_BUDGET = 2e7
 
 
-def _schedule(lattice: Lattice, t_max: float, record_every: float | None,
+def _schedule(lattice: LatticeParams, t_max: float, record_every: float | None,
               snapshots: Sequence[float] | None, s_every: float | None = None) -> _Schedule:
     sweep = lattice.scheme == "sweep"
     if not (isinstance(t_max, int | float | np.integer | np.floating)
@@ -427,7 +428,7 @@ def _schedule(lattice: Lattice, t_max: float, record_every: float | None,
                      snapshot_steps=snap_steps, boundaries=bounds, steps_per_unit=unit)
 
 
-def _s_records(lattice: Lattice, t: np.ndarray, record_every: float, s_every: float | None
+def _s_records(lattice: LatticeParams, t: np.ndarray, record_every: float, s_every: float | None
                ) -> tuple[np.ndarray, float]:
     """Which records compute s: those at multiples of ``s_every`` (a multiple of record_every),
     and the last. Default: every record, or every k-th with k the smallest that keeps the
@@ -517,12 +518,17 @@ class LatticeEnsemble(InterfaceEnsemble):
     ``schelling.rules.from_dict`` rebuilds it) and ``phi``.
     """
 
+    #: The class :attr:`lattice` rebuilds: the facade :class:`schelling.lattice.Lattice`, which
+    #: registers itself here when it is defined.
+    model_class: type[LatticeParams] = LatticeParams
+
     @property
-    def lattice(self) -> Lattice:
+    def lattice(self) -> LatticeParams:
+        """The lattice of these runs, rebuilt from the provenance."""
         params = self.provenance["parameters"]
         keys = ("L", "T", "rule", "boundary", "neighbourhood", "radius", "wanted_share",
                 "wanted_count", "phi", "schedule")
-        return Lattice(**{k: params[k] for k in keys if k in params})
+        return self.model_class(**{k: params[k] for k in keys if k in params})
 
     @property
     def x_final(self) -> np.ndarray:
@@ -602,7 +608,7 @@ def _replicate_ids(replicates: int | None, replicate_ids: Sequence[int] | None,
 
 
 def simulate(
-    lattice: Lattice,
+    lattice: LatticeParams,
     rho: float,
     t_max: float,
     *,

@@ -34,7 +34,7 @@ from ..errors import SchellingError
 from ..validation import check_rho
 
 if TYPE_CHECKING:
-    from .model import Ring
+    from .definition import RingParams
 
 
 def theta(x: Any, kappa: float) -> Any:
@@ -95,9 +95,9 @@ def _coefficients(rho: Any, tau: Any, kappa: float) -> dict[str, Any]:
 def linearisation(rho: float, tau: float, kappa: float) -> Linearisation:
     """The linearisation of eq. (5) about ``alpha = beta = (1-rho)/2`` (eq. 6, any rho)."""
     rho = check_rho(rho)
-    from .model import Ring
+    from .definition import RingParams
 
-    ring = Ring(3, tau, kappa)  # validates tau and kappa
+    ring = RingParams(3, tau, kappa)  # validates tau and kappa
     c = _coefficients(rho, ring.tau, ring.kappa)
     return Linearisation(rho=rho, tau=ring.tau, kappa=ring.kappa,
                          **{k: float(v) for k, v in c.items()})
@@ -157,7 +157,7 @@ class ModeRates:
         )
 
 
-def growth_rates(ring: Ring, rho: float) -> ModeRates:
+def growth_rates(ring: RingParams, rho: float) -> ModeRates:
     """The rate of each of the ring's N Fourier modes of zeta and of gamma.
 
     The general formula of docs/conventions.md, "Model B".
@@ -177,7 +177,7 @@ def laplacian_matrix(N: int) -> np.ndarray:
     return L
 
 
-def linear_jacobian(ring: Ring, rho: float) -> np.ndarray:
+def linear_jacobian(ring: RingParams, rho: float) -> np.ndarray:
     """The Jacobian of eq. (5) at the homogeneous state, in variables ``(alpha, beta)``.
 
     ``[[ (rho f + s f) L, (s f - s rho f') L ], [ same, swapped ]]`` with ``L`` the
@@ -205,7 +205,7 @@ class LinearPrediction:
         return np.abs(self.zeta).mean(axis=1)
 
 
-def linear_prediction(ring: Ring, alpha0: Any, beta0: Any, t: Any) -> LinearPrediction:
+def linear_prediction(ring: RingParams, alpha0: Any, beta0: Any, t: Any) -> LinearPrediction:
     """Evolve the initial zeta under the linearised dynamics (eq. 6 generalised).
 
     The initial ``zeta = alpha0 - beta0`` is projected on the ring's Fourier modes;
@@ -235,9 +235,9 @@ def stability_boundary(tau: float, kappa: float) -> float:
     there is one crossing ``rho*``, close to ``1 - 2 tau + (kappa/2) ln(2(1-rho*)/kappa - 1)``.
     Returns ``nan`` when no ``rho`` in (0, 1) is unstable.
     """
-    from .model import Ring
+    from .definition import RingParams
 
-    ring = Ring(3, tau, kappa)
+    ring = RingParams(3, tau, kappa)
     tau, kappa = ring.tau, ring.kappa
 
     def g(rho: float) -> float:
@@ -264,9 +264,9 @@ def stability_diagram(kappa: float, rho: Any = None, tau: Any = None,
     ``D_gamma``, ``unstable``, and ``rho_boundary`` (per tau, from
     :func:`stability_boundary`) beside the paper's line ``rho = 1 - 2 tau``.
     """
-    from .model import Ring
+    from .definition import RingParams
 
-    Ring(3, 0.5, kappa)  # validates kappa
+    RingParams(3, 0.5, kappa)  # validates kappa
     rho = np.linspace(0.005, 0.995, 199) if rho is None else np.asarray(rho, dtype=float)
     tau = np.linspace(0.005, 0.995, 199) if tau is None else np.asarray(tau, dtype=float)
     if rho.ndim != 1 or np.any((rho <= 0) | (rho >= 1)):

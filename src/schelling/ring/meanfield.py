@@ -25,7 +25,7 @@ from ..validation import check_rho, check_ring
 from .linear import theta, theta_prime
 
 if TYPE_CHECKING:
-    from .model import Ring
+    from .definition import RingParams
 
 
 def _neighbour_sum(u: np.ndarray) -> np.ndarray:
@@ -37,7 +37,7 @@ def laplacian(u: np.ndarray) -> np.ndarray:
     return 0.5 * _neighbour_sum(u) - u
 
 
-def rhs(ring: Ring, alpha: np.ndarray, beta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def rhs(ring: RingParams, alpha: np.ndarray, beta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Eq. (4): ``(d alpha/dt, d beta/dt)`` at densities ``alpha``, ``beta``."""
     alpha = np.asarray(alpha, dtype=float)
     beta = np.asarray(beta, dtype=float)
@@ -49,7 +49,7 @@ def rhs(ring: Ring, alpha: np.ndarray, beta: np.ndarray) -> tuple[np.ndarray, np
     return dalpha, dbeta
 
 
-def _rhs_flat(ring: Ring):
+def _rhs_flat(ring: RingParams):
     N = ring.N
 
     def f(_t: float, y: np.ndarray) -> np.ndarray:
@@ -59,7 +59,7 @@ def _rhs_flat(ring: Ring):
     return f
 
 
-def jacobian(ring: Ring, alpha: np.ndarray, beta: np.ndarray) -> np.ndarray:
+def jacobian(ring: RingParams, alpha: np.ndarray, beta: np.ndarray) -> np.ndarray:
     """The exact Jacobian of eq. (5) at any state, in variables ``(alpha, beta)`` (2N x 2N).
 
     With ``S`` the neighbour-sum matrix, eq. (5) reads
@@ -95,14 +95,14 @@ def jacobian(ring: Ring, alpha: np.ndarray, beta: np.ndarray) -> np.ndarray:
     return np.block([[J_aa, J_ab], [J_ba, J_bb]])
 
 
-def homogeneous_state(ring: Ring, rho: float) -> tuple[np.ndarray, np.ndarray]:
+def homogeneous_state(ring: RingParams, rho: float) -> tuple[np.ndarray, np.ndarray]:
     """``alpha_i = beta_i = (1 - rho)/2``: the homogeneous fixed point of eq. (5)."""
     rho = check_rho(rho)
     s = np.full(ring.N, (1.0 - rho) / 2.0)
     return s.copy(), s.copy()
 
 
-def alternating_state(ring: Ring, rho: float, epsilon: float = 1e-3
+def alternating_state(ring: RingParams, rho: float, epsilon: float = 1e-3
                       ) -> tuple[np.ndarray, np.ndarray]:
     """The paper's alternating perturbation ``alpha_i = s + eps(-1)^i``, ``beta_i = s - eps(-1)^i``.
 
@@ -117,7 +117,7 @@ def alternating_state(ring: Ring, rho: float, epsilon: float = 1e-3
     return alpha + epsilon * sign, beta - epsilon * sign
 
 
-def check_densities(ring: Ring, alpha: Any, beta: Any) -> tuple[np.ndarray, np.ndarray]:
+def check_densities(ring: RingParams, alpha: Any, beta: Any) -> tuple[np.ndarray, np.ndarray]:
     """Validate initial densities: N entries each, alpha, beta >= 0, alpha + beta <= 1."""
     alpha = np.asarray(alpha, dtype=float)
     beta = np.asarray(beta, dtype=float)
@@ -133,7 +133,7 @@ def check_densities(ring: Ring, alpha: Any, beta: Any) -> tuple[np.ndarray, np.n
 class RingTrajectory:
     """A solution of eq. (5): densities per patch at times ``t``."""
 
-    ring: Ring
+    ring: RingParams
     t: np.ndarray
     alpha: np.ndarray  #: shape (len(t), N)
     beta: np.ndarray
@@ -170,7 +170,7 @@ class RingTrajectory:
         )
 
 
-def integrate(ring: Ring, alpha0: Any, beta0: Any, t_max: float, *, dt: float | None = None,
+def integrate(ring: RingParams, alpha0: Any, beta0: Any, t_max: float, *, dt: float | None = None,
               t_eval: Any = None, method: str = "DOP853", rtol: float = 1e-10,
               atol: float = 1e-13) -> RingTrajectory:
     """Integrate eq. (5) from ``(alpha0, beta0)`` up to ``t_max``.

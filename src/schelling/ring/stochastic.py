@@ -33,11 +33,11 @@ from ..results import Ensemble, provenance
 from ..seeds import SeedLike, replicate_rng, resolve_seed
 from ..validation import check_rho, check_ring
 from ._kernels import simulate_ring as _kernel
+from .definition import RingParams
 from .meanfield import RingTrajectory, fit_growth_rate, integrate
 
 if TYPE_CHECKING:
     from .linear import LinearPrediction
-    from .model import Ring
 
 ENGINE = "exact-rejection-free-step-process"
 
@@ -47,7 +47,7 @@ def type_count(K: int, N: int, rho: float) -> int:
     return round((1.0 - rho) / 2.0 * N * K)
 
 
-def random_city(ring: Ring, K: int, rho: float, rng: np.random.Generator
+def random_city(ring: RingParams, K: int, rho: float, rng: np.random.Generator
                 ) -> tuple[np.ndarray, np.ndarray]:
     """A random city: each type's agents placed uniformly over all N*K residences.
 
@@ -67,7 +67,7 @@ def random_city(ring: Ring, K: int, rho: float, rng: np.random.Generator
     return a.astype(np.int64), b.astype(np.int64)
 
 
-def _check_initial(ring: Ring, K: int, initial: Any) -> tuple[np.ndarray, np.ndarray]:
+def _check_initial(ring: RingParams, K: int, initial: Any) -> tuple[np.ndarray, np.ndarray]:
     try:
         a, b = initial
     except (TypeError, ValueError):
@@ -109,12 +109,15 @@ class RingEnsemble(Ensemble):
     def K(self) -> int:
         return int(self.provenance["parameters"]["K"])
 
-    @property
-    def ring(self) -> Ring:
-        from .model import Ring
+    #: The class :attr:`ring` rebuilds: the facade :class:`schelling.ring.Ring`, which registers
+    #: itself here when it is defined.
+    model_class: type[RingParams] = RingParams
 
+    @property
+    def ring(self) -> RingParams:
+        """The ring of these runs, rebuilt from the provenance."""
         p = self.provenance["parameters"]
-        return Ring(int(p["N"]), float(p["tau"]), float(p["kappa"]))
+        return self.model_class(int(p["N"]), float(p["tau"]), float(p["kappa"]))
 
     @property
     def zeta_abs_mean(self) -> xr.DataArray:
@@ -165,7 +168,7 @@ class RingEnsemble(Ensemble):
         return np.array(out)
 
 
-def simulate(ring: Ring, K: int, rho: float | None = None, t_max: float = 16.0,
+def simulate(ring: RingParams, K: int, rho: float | None = None, t_max: float = 16.0,
              replicates: int = 1, seed: SeedLike = None, *, initial: Any = None,
              dt: float | None = None, first_replicate: int = 0,
              replicate_ids: Any = None, progress: bool | None = None) -> RingEnsemble:

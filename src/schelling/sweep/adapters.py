@@ -16,20 +16,16 @@ Kinds:
   Both take the move rule's keys (``T``, ``T_A``, ``T_B``, ``share``, ``share_B``,
   ``strict``, ``temperature``, ``compare``, ``push``: :func:`schelling.rules.from_options`)
   and ``phi``, the fraction of agents that are A.
-- ``wellmixed.unjamming``: one random city of Model A followed until it is absorbed or
-  unjams (or t_max), with eq. (2) from its own start,
-  :func:`schelling.wellmixed.unjamming.follow_city`.
 - ``lattice.simulate``: the lattice model (docs/conventions.md, "Lattice rules"),
   :meth:`schelling.lattice.Lattice.simulate`.
-- ``lattice.regime``: one lattice run's regime (frozen, segregated, mixed),
-  :func:`schelling.lattice.phases.run_regime` (the lattice phase diagrams).
-- ``graph.twin``: the twin rule on another neighbourhood graph,
-  :func:`schelling.lattice.jamming.graph_run` (why the lattice jams elsewhere).
 - ``ring.simulate``: Model B, :meth:`schelling.ring.Ring.simulate`.
 - ``ring.meanfield``: Model B, eq. (5), :meth:`schelling.ring.Ring.mean_field`
   from the homogeneous state with an alternating perturbation of size
   ``epsilon`` (the paper's Fig. 4 start; deterministic), with the linear growth
   rate of eq. (6) as a scalar.
+
+The kinds that run a study's tasks (``wellmixed.unjamming``, ``lattice.regime``,
+``graph.twin``) are registered by :mod:`schelling.studies.kinds`.
 """
 
 from __future__ import annotations
@@ -172,43 +168,6 @@ register_kind(
 )
 
 
-# ---- Model A: one finite city near the jamming point ------------------------------------------
-
-
-def wellmixed_unjamming(params: dict[str, Any], seed: int | None) -> dict[str, Any]:
-    """One random city: absorbed, unjammed (when) or censored; its own start's eq. (2) fate."""
-    from ..wellmixed import WellMixed
-    from ..wellmixed.unjamming import UnjammingCriterion, fate_scalars, follow_city
-
-    p = params
-    model = WellMixed(p["K"], p["T"])
-    criterion = UnjammingCriterion(p["lower"], p["upper"], p["settled"])
-    fate = follow_city(model, p["N"], p["rho"], p["t_max"], seed=seed, criterion=criterion,
-                       record_every=p["record_every"], predict=p["predict"],
-                       predict_limit=p["predict_limit"])
-    return {"scalars": fate_scalars(fate)}
-
-
-def _wellmixed_unjamming_check(p: dict[str, Any]) -> None:
-    from ..wellmixed import WellMixed
-    from ..wellmixed.unjamming import UnjammingCriterion, check_city_inputs
-
-    check_city_inputs(WellMixed(p["K"], p["T"]), p["N"], p["rho"], p["t_max"], 1)
-    UnjammingCriterion(p["lower"], p["upper"], p["settled"])
-
-
-register_kind(
-    "wellmixed.unjamming", wellmixed_unjamming, stochastic=True,
-    params={"K": Param(int, 9), "T": Param(int, 3), "N": Param(int), "rho": Param(float),
-            "t_max": Param(float), "lower": Param(float, 0.25), "upper": Param(float, 0.40),
-            "settled": Param(float, 0.10), "record_every": Param(float, None),
-            "predict": Param(bool, True), "predict_limit": Param(float, 1e6)},
-    check=_wellmixed_unjamming_check,
-    description="Model A, one city near rho_c (one replicate per task): status (unjammed/"
-                "absorbed/jammed), unjamming_time, absorption_time, eq. (2) verdict of its start",
-)
-
-
 # ---- the lattice model ---------------------------------------------------------------------
 
 
@@ -262,55 +221,6 @@ register_kind(
     check=_lattice_check,
     description="lattice model simulation (one replicate per task): x, s, unhappy at t_max; "
                 "their series",
-)
-
-
-def lattice_regime(params: dict[str, Any], seed: int | None) -> dict[str, Any]:
-    """One run on the lattice: its regime (frozen, segregated, mixed) and late-time s, x."""
-    from ..lattice.phases import run_regime
-
-    p = params
-    return {"scalars": run_regime(_lattice(p), p["rho"], p["t_max"], seed=seed,
-                                  record_every=p["record_every"], window=p["window"],
-                                  x_segregated=p["x_segregated"])}
-
-
-register_kind(
-    "lattice.regime", lattice_regime, stochastic=True,
-    params={"L": Param(int), "T": Param(Number, None), "rule": Param(str, "gauvin"),
-            "boundary": Param(str, "periodic"), "neighbourhood": Param(str, "moore"),
-            "radius": Param(int, 1), "rho": Param(float), "t_max": Param(float),
-            "record_every": Param(float, None), "window": Param(float, 0.25),
-            "x_segregated": Param(float, 0.25)},
-    check=_lattice_check,
-    description="one lattice run's regime (frozen / segregated / mixed) and its late-time "
-                "s, x, unlike pairs (schelling.lattice.phases)",
-)
-
-
-def _graph_check(p: dict[str, Any]) -> None:
-    from ..lattice.neighbourhoods import check_graph
-    from ..validation import check_rho
-
-    check_graph(p["graph"], p["L"], p["rewire"])
-    check_rho(p["rho"])
-
-
-def graph_twin(params: dict[str, Any], seed: int | None) -> dict[str, Any]:
-    """One run of the twin rule on a neighbourhood graph: frozen or not, late x."""
-    from ..lattice.jamming import graph_run
-
-    return {"scalars": graph_run(params, seed)}
-
-
-register_kind(
-    "graph.twin", graph_twin, stochastic=True,
-    params={"graph": Param(str), "L": Param(int), "rewire": Param(float, 0.0),
-            "T": Param(int, 3), "rho": Param(float), "t_max": Param(float),
-            "record_every": Param(float, 10.0)},
-    check=_graph_check,
-    description="the twin rule on a neighbourhood graph (blocks = Model A, moore, rewired, "
-                "random; schelling.lattice.neighbourhoods): frozen or not, late x",
 )
 
 

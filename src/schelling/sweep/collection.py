@@ -73,13 +73,17 @@ class Collection:
 
 
 def _versions() -> dict[str, str]:
-    import dask
+    from importlib.metadata import PackageNotFoundError, version
 
     from .. import __version__
 
+    try:  # an optional dependency (the dask extra)
+        dask = version("dask")
+    except PackageNotFoundError:
+        dask = "not installed"
     return {"schelling": __version__, "python": platform.python_version(),
             "numpy": np.__version__, "pandas": pd.__version__, "xarray": xr.__version__,
-            "dask": dask.__version__}
+            "dask": dask}
 
 
 def build(directory: str | os.PathLike[str]) -> tuple[pd.DataFrame, xr.Dataset, dict[str, Any]]:

@@ -27,6 +27,8 @@ recorded as failed, and a rerun against a running scheduler does the rest.
 from __future__ import annotations
 
 import contextlib
+import contextvars
+import importlib.util
 import math
 import multiprocessing
 import os
@@ -35,7 +37,7 @@ import threading
 import time
 import warnings
 from collections import deque
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
@@ -71,6 +73,8 @@ DASK_ATTEMPTS = 3
 #: Dask run is going on they are quietened (CRITICAL only), and :class:`SchedulerLost` says
 #: what happened in one line.
 DASK_LOGGERS = ("distributed", "tornado", "asyncio")
+#: What --scheduler says when Dask (an extra) is not installed.
+DASK_MISSING = "--scheduler needs Dask, an optional extra: pip install 'schelling[dask]'"
 
 
 class SchedulerLost(SchellingError):
@@ -294,9 +298,8 @@ class DaskBackend:
                  client: Any = None) -> None:
         try:
             from distributed import Client, LocalCluster
-        except ImportError:  # pragma: no cover - a declared dependency
-            raise SchellingError("--scheduler needs dask.distributed: pip install "
-                                 "'dask[distributed]'") from None
+        except ImportError:
+            raise SchellingError(DASK_MISSING) from None
         self._own_client = client is None
         self._cluster = None
         if client is not None:
@@ -413,6 +416,8 @@ def check_backend(workers: int | None = None, scheduler: str | None = None) -> N
     if workers is not None and scheduler not in (None, "local"):
         raise SchellingError("--workers goes with local runs or --scheduler local; "
                              "a tcp:// cluster has the workers it has")
+    if scheduler is not None and importlib.util.find_spec("distributed") is None:
+        raise SchellingError(DASK_MISSING)
 
 
 def make_backend(workers: int | None = None, scheduler: str | None = None,
@@ -423,6 +428,81 @@ def make_backend(workers: int | None = None, scheduler: str | None = None,
         return DaskBackend(scheduler, workers, client)
     workers = workers or default_workers()
     return SerialBackend() if workers == 1 else ProcessBackend(workers)
+
+
+# ---------------------------------------------------------------------------------------
+# Plain calls: the same pools for work that is not a stored task (a figure's curves)
+# ---------------------------------------------------------------------------------------
+
+
+_SCHEDULER: contextvars.ContextVar[str | None] = contextvars.ContextVar("scheduler",
+                                                                       default=None)
+
+
+@contextlib.contextmanager
+def use_scheduler(scheduler: str | None) -> Iterator[None]:
+    """Within the block, :func:`run` and :func:`map_calls` called without ``scheduler``,
+    ``client`` or ``workers`` run on the Dask cluster ``scheduler`` (``"local"`` or an
+    address; None: local processes). So a study, which runs many sweeps, goes to a cluster
+    as a whole: ``with use_scheduler("tcp://..."): study.run(...)``."""
+    check_backend(None, scheduler)
+    token = _SCHEDULER.set(scheduler)
+    try:
+        yield
+    finally:
+        _SCHEDULER.reset(token)
+
+
+def current_scheduler() -> str | None:
+    """The scheduler set by the enclosing :func:`use_scheduler` block (None: local)."""
+    return _SCHEDULER.get()
+
+
+def _default_scheduler(workers: int | None, scheduler: str | None, client: Any) -> str | None:
+    if scheduler is None and client is None and workers is None:
+        return _SCHEDULER.get()
+    return scheduler
+
+
+def map_calls(func: Callable[..., Any], calls: Sequence[Mapping[str, Any]], *,
+              workers: int | None = None, scheduler: str | None = None, client: Any = None
+              ) -> Iterator[tuple[int, Any]]:
+    """``func(**calls[i])`` for every ``i``, in parallel: ``(i, result)`` as each finishes.
+
+    The backends of :func:`run` without its store: ``workers`` local processes (1: here, in
+    order) or Dask (``scheduler=``/``client=``). ``func`` must be a module-level function; an
+    error in a call is raised here. Nothing is seeded here: each call carries its own seed.
+    """
+    scheduler = _default_scheduler(workers, scheduler, client)
+    check_backend(workers, scheduler)
+    if client is None and scheduler is None:
+        workers = workers or default_workers()
+        if workers == 1 or len(calls) <= 1:
+            for i, kwargs in enumerate(calls):
+                yield i, func(**kwargs)
+            return
+        pool = ProcessPoolExecutor(max_workers=min(workers, len(calls)), mp_context=_mp_context(),
+                                   initializer=_worker_init, initargs=(os.getpid(),))
+        try:
+            pending = {pool.submit(func, **kwargs): i for i, kwargs in enumerate(calls)}
+            while pending:
+                done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                for fut in done:
+                    yield pending.pop(fut), fut.result()
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
+        return
+    backend = DaskBackend(scheduler, workers, client)
+    try:
+        from distributed import as_completed
+
+        futures = {backend.client.submit(func, pure=False, **kwargs): i
+                   for i, kwargs in enumerate(calls)}
+        with _quiet(DASK_LOGGERS):
+            for fut in as_completed(list(futures)):
+                yield futures[fut], fut.result()
+    finally:
+        backend.close()
 
 
 # ---------------------------------------------------------------------------------------
@@ -546,6 +626,7 @@ def run(
     more than :data:`schelling.sweep.spec.MAX_TASKS` tasks runs only with ``yes``.
     """
     spec = sweep if isinstance(sweep, SweepSpec) else load_spec(Path(sweep))
+    scheduler = _default_scheduler(workers, scheduler, client)
     check_backend(workers, scheduler)
     check_task_count(spec, yes)
     store = SweepStore(out)

@@ -322,6 +322,7 @@ class SweepSpec:
         if stochastic and self.seed is None:
             raise SchellingError("the sweep has no seed yet: call with_seed(...) first")
         index = 0
+        module = get_kind(self.kind).module
         for point_index, params in enumerate(self.points()):
             for r in range(self.replicates):
                 yield {
@@ -335,6 +336,7 @@ class SweepSpec:
                     if stochastic else None,
                     "record": self.record,
                     "times": self.times,
+                    "module": module,
                 }
                 index += 1
 

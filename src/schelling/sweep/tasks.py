@@ -1,6 +1,6 @@
 """The registry of task kinds a sweep can run, and the code that runs one task.
 
-A *task kind* is a name (``"wellmixed.meanfield"``, ``"test.random_walk"``...)
+A *task kind* is a name (``"wellmixed.meanfield"``, ``"ring.simulate"``...)
 bound to an adapter ``f(params, seed) -> dict`` and a declaration of the
 parameters it takes. The adapter returns ``{"scalars": {...}, "series": {...}}``:
 ``scalars`` maps names to numbers or strings (one value per task: a row of the
@@ -13,6 +13,12 @@ kernels, and so that a model not yet installed only fails the tasks that use it.
 
 A kind written ``"package.module:function"`` names a user's own adapter, imported
 on first use (in every worker): it takes any parameters.
+
+A kind registered elsewhere (the studies register theirs when :mod:`schelling.studies` is
+imported) records the module that registered it, and each task carries that module's name, so
+that a worker process imports it before running the task. The environment variable
+``SCHELLING_SWEEP_PLUGINS`` (module names, comma-separated) names further modules to import for
+their kinds, in every process, the first time an unknown kind is asked for.
 """
 
 from __future__ import annotations
@@ -20,6 +26,7 @@ from __future__ import annotations
 import importlib
 import os
 import socket
+import sys
 import time
 import traceback
 from collections.abc import Callable, Mapping
@@ -102,6 +109,8 @@ class TaskKind:
     check: Callable[[dict[str, Any]], None] | None = None
     description: str = ""
     takes_times: bool = False
+    #: The module that registered the kind (a worker imports it to find the kind).
+    module: str = ""
 
     def resolve(self, params: Mapping[str, Any]) -> dict[str, Any]:
         """The parameters with defaults filled in (what the adapter sees)."""
@@ -136,18 +145,46 @@ def register_kind(
         raise SchellingError(f"task kind {name!r} is already registered")
     kind = TaskKind(name=name, adapter=adapter, stochastic=stochastic,
                     params=dict(params) if params is not None else None,
-                    check=check, description=description, takes_times=takes_times)
+                    check=check, description=description, takes_times=takes_times,
+                    module=getattr(adapter, "__module__", "") or "")
     _REGISTRY[name] = kind
     return kind
 
 
+#: The environment variable naming modules to import for the task kinds they register.
+PLUGINS_VARIABLE = "SCHELLING_SWEEP_PLUGINS"
+_plugins_loaded = False
+
+
+def _load_plugins() -> None:
+    """Import the modules named in ``$SCHELLING_SWEEP_PLUGINS`` (once per process)."""
+    global _plugins_loaded
+    if _plugins_loaded:
+        return
+    _plugins_loaded = True
+    for name in filter(None, (n.strip() for n in os.environ.get(PLUGINS_VARIABLE, "").split(","))):
+        try:
+            importlib.import_module(name)
+        except ImportError as err:
+            raise SchellingError(f"{PLUGINS_VARIABLE}: cannot import {name!r} ({err})") from None
+
+
+def load_kind_module(module: str | None) -> None:
+    """Import ``module`` (where a task's kind was registered), unless it is loaded already."""
+    if module and module not in sys.modules:
+        importlib.import_module(module)
+
+
 def kinds() -> dict[str, TaskKind]:
     """All registered task kinds, by name."""
+    _load_plugins()
     return dict(_REGISTRY)
 
 
 def get_kind(name: str) -> TaskKind:
     """The task kind called ``name`` (or a ``"module:function"`` adapter)."""
+    if name not in _REGISTRY:
+        _load_plugins()
     if name in _REGISTRY:
         return _REGISTRY[name]
     if ":" in name:
@@ -248,6 +285,8 @@ def execute(task: Mapping[str, Any]) -> dict[str, Any]:
         "pid": os.getpid(),
     }
     try:
+        if task["kind"] not in _REGISTRY:
+            load_kind_module(task.get("module"))
         kind = get_kind(task["kind"])
         params = kind.resolve(task["params"])
         want_series = task.get("record", "final") == "series"
@@ -275,58 +314,6 @@ def execute(task: Mapping[str, Any]) -> dict[str, Any]:
 def execute_batch(tasks: list[Mapping[str, Any]]) -> list[dict[str, Any]]:
     """Run several tasks one after another (tiny tasks travel in batches)."""
     return [execute(task) for task in tasks]
-
-
-# ---------------------------------------------------------------------------------------
-# Built-in test kinds: cheap, seeded through numpy, no model needed
-# ---------------------------------------------------------------------------------------
-
-
-def _random_walk(params: dict[str, Any], seed: int | None) -> dict[str, Any]:
-    """A Gaussian random walk x_{k+1} = x_k + drift + sigma * xi_k, seeded through numpy."""
-    rng = np.random.default_rng(seed)
-    n = params["n_steps"]
-    steps = params["drift"] + params["sigma"] * rng.standard_normal(n)
-    x = np.concatenate([[0.0], np.cumsum(steps)])
-    if params["sleep"] > 0:
-        time.sleep(params["sleep"])
-    return {
-        "scalars": {"x_final": float(x[-1]), "x_max": float(x.max()), "n_steps": n},
-        "series": {"t": np.arange(n + 1, dtype=float), "x": x},
-    }
-
-
-def _check_random_walk(params: dict[str, Any]) -> None:
-    if params["n_steps"] < 1:
-        raise SchellingError(f"n_steps must be at least 1; got n_steps={params['n_steps']}")
-    if params["sigma"] < 0:
-        raise SchellingError(f"sigma must be non-negative; got sigma={params['sigma']}")
-
-
-def _fail(params: dict[str, Any], seed: int | None) -> dict[str, Any]:
-    """Returns y = 2 x; raises RuntimeError when x == fail_at, or with ``crash = true`` kills
-    its own process there (to test how failures and dying workers are handled)."""
-    x = params["x"]
-    if x == params["fail_at"]:
-        if params["crash"]:
-            os._exit(3)
-        raise RuntimeError(f"test.fail was told to fail at x={x}")
-    return {"scalars": {"y": 2 * x, "u": float(np.random.default_rng(seed).random())}}
-
-
-register_kind(
-    "test.random_walk", _random_walk, stochastic=True,
-    params={"n_steps": Param(int, 100), "drift": Param(float, 0.0),
-            "sigma": Param(float, 1.0), "sleep": Param(float, 0.0)},
-    check=_check_random_walk,
-    description="test: a seeded Gaussian random walk (x over t = 0..n_steps)",
-)
-
-register_kind(
-    "test.fail", _fail, stochastic=True,
-    params={"x": Param(float), "fail_at": Param(float, 0.0), "crash": Param(bool, False)},
-    description="test: y = 2x, raising (or with crash = true, dying) for x == fail_at",
-)
 
 
 from . import adapters as _adapters  # noqa: E402  (registers the model kinds)

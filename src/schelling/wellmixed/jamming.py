@@ -24,8 +24,8 @@ from ..errors import SchellingError
 from ..progress import bar
 from ..results import provenance
 from ..validation import check_meanfield, check_rho
+from .definition import WellMixedParams as WellMixed  # the parameters, not the facade
 from .meanfield import Method, Trajectory, integrate
-from .model import WellMixed
 from .settling import SettlingCriterion
 
 #: The rho grid scanned upwards to bracket the first jammed -> segregated change.

@@ -44,7 +44,7 @@ from ..progress import bar
 from ..results import provenance, save
 from ..validation import check_rho
 from . import _meanfield_kernels as kern
-from .model import WellMixed
+from .definition import WellMixedParams as WellMixed  # the parameters, not the facade
 from .observables import interface_density, patch_interface_weights
 from .settling import DEFAULT as DEFAULT_SETTLING
 from .settling import SettlingCriterion

@@ -7,12 +7,12 @@ from typing import Literal
 import numpy as np
 
 from ..errors import SchellingError
-from .model import WellMixed
+from .definition import WellMixedParams
 
 InterfaceKind = Literal["patch", "pairs"]
 
 
-def patch_interface_weights(model: WellMixed) -> np.ndarray:
+def patch_interface_weights(model: WellMixedParams) -> np.ndarray:
     """Per state, 2ab / ((a+b)(a+b-1)); 0 for a patch with fewer than two agents."""
     a = model.states.a.astype(float)
     b = model.states.b.astype(float)
@@ -24,7 +24,7 @@ def patch_interface_weights(model: WellMixed) -> np.ndarray:
 
 
 def interface_density(
-    model: WellMixed, F: np.ndarray, kind: InterfaceKind = "patch"
+    model: WellMixedParams, F: np.ndarray, kind: InterfaceKind = "patch"
 ) -> np.ndarray | float:
     """The interface density x of a state F (last axis: the states).
 
@@ -58,7 +58,7 @@ def interface_density(
     raise SchellingError(f"interface density kind must be 'patch' or 'pairs'; got {kind!r}")
 
 
-def acceptable_vacancies(model: WellMixed, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def acceptable_vacancies(model: WellMixedParams, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """W_A = sum F (v/K) Theta(T-b) and W_B = sum F (v/K) Theta(T-a) (eq. 2's sums).
 
     The probability that a uniformly drawn residence is a vacancy an A (resp. B)

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .model import WellMixed
+from .definition import WellMixedParams
 from .observables import patch_interface_weights
 
 VACANT, TYPE_A, TYPE_B = 0, 1, 2
@@ -59,7 +59,7 @@ def uniform_from_word(rng: np.random.Generator) -> float:
     return (int(rng.bit_generator.random_raw()) >> 11) * 2.0**-53
 
 
-def micro(model: WellMixed, occupancy: np.ndarray, rec_steps: np.ndarray,
+def micro(model: WellMixedParams, occupancy: np.ndarray, rec_steps: np.ndarray,
           rng: np.random.Generator, threshold: float) -> ReferenceRun:
     """The microscopic rule, step by step, on the residences ``occupancy`` (0, 1 A, 2 B).
 
@@ -117,7 +117,7 @@ def micro(model: WellMixed, occupancy: np.ndarray, rec_steps: np.ndarray,
                         final_counts=records[-1])
 
 
-def rejection_free(model: WellMixed, counts: np.ndarray, rec_steps: np.ndarray,
+def rejection_free(model: WellMixedParams, counts: np.ndarray, rec_steps: np.ndarray,
                    rng: np.random.Generator, threshold: float) -> ReferenceRun:
     """The rejection-free engine on the counts of patches per state, move by move.
 

@@ -19,6 +19,7 @@ import numpy as np
 
 from ..errors import SchellingError
 from ..validation import check_rho
+from .definition import WellMixedParams
 from .meanfield import (
     Trajectory,
     conserved_eigenvalues,
@@ -28,7 +29,6 @@ from .meanfield import (
     jammed_growth_rate,
     operators,
 )
-from .model import WellMixed
 
 
 @dataclass(frozen=True)
@@ -41,7 +41,7 @@ class SteadyState:
     eigenvalue with the largest real part. ``stable``: that rate is negative.
     """
 
-    model: WellMixed
+    model: WellMixedParams
     rho: float
     kind: str
     F: np.ndarray
@@ -55,7 +55,7 @@ class SteadyState:
         return bool(self.slowest_rate < 0)
 
 
-def _steady(model: WellMixed, rho: float, kind: str, F: np.ndarray) -> SteadyState:
+def _steady(model: WellMixedParams, rho: float, kind: str, F: np.ndarray) -> SteadyState:
     op = operators(model)
     eig = conserved_eigenvalues(model, F)
     if kind == "jammed":
@@ -75,7 +75,7 @@ def end_state(trajectory: Trajectory) -> SteadyState:
     return _steady(trajectory.model, trajectory.rho, trajectory.outcome, trajectory.F_end)
 
 
-def newton_equilibrium(model: WellMixed, F_guess: np.ndarray, *, tol: float = 1e-14,
+def newton_equilibrium(model: WellMixedParams, F_guess: np.ndarray, *, tol: float = 1e-14,
                        max_iter: int = 50) -> np.ndarray:
     """Solve dF/dt = 0 by Newton's method on the conserved subspace.
 
@@ -96,7 +96,7 @@ def newton_equilibrium(model: WellMixed, F_guess: np.ndarray, *, tol: float = 1e
     raise SchellingError("Newton's method did not converge to an equilibrium from this guess")
 
 
-def segregated_equilibrium(model: WellMixed, rho: float, *, t_relax: float = 200.0
+def segregated_equilibrium(model: WellMixedParams, rho: float, *, t_relax: float = 200.0
                            ) -> SteadyState:
     """The segregated equilibrium: integrate from a segregated start, then Newton.
 

@@ -23,7 +23,7 @@ from ..errors import SchellingError
 from ..seeds import SeedLike, replicate_rng, resolve_seed
 from ..validation import check_rho
 from . import _kernels
-from .model import WellMixed
+from .definition import WellMixedParams
 from .observables import interface_density
 from .stochastic import (
     DEFAULT_JAM_THRESHOLD,
@@ -46,9 +46,9 @@ class WellMixedStepper:
     inside one patch included), ``moves`` the moves that changed the patch counts.
     """
 
-    def __init__(self, model: WellMixed, N: int, rho: float, seed: SeedLike = None,
+    def __init__(self, model: WellMixedParams, N: int, rho: float, seed: SeedLike = None,
                  replicate: int = 0, jam_threshold: float = DEFAULT_JAM_THRESHOLD) -> None:
-        if not isinstance(model, WellMixed):
+        if not isinstance(model, WellMixedParams):
             raise SchellingError(f"model must be a WellMixed(K, T); got {model!r}")
         if isinstance(N, bool) or not isinstance(N, int | np.integer) or N < 1:
             raise SchellingError(f"N must be a positive integer; got N={N!r}")

@@ -63,7 +63,7 @@ from ..results import InterfaceEnsemble, provenance
 from ..seeds import SeedLike, replicate_rng, resolve_seed
 from ..validation import check_rho, check_wellmixed_simulation
 from . import _kernels
-from .model import WellMixed
+from .definition import WellMixedParams as WellMixed  # the parameters, not the facade
 from .observables import interface_density, patch_interface_weights
 
 __all__ = [

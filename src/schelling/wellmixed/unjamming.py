@@ -41,7 +41,7 @@ from ..progress import bar
 from ..results import Ensemble, provenance
 from ..seeds import SeedLike, resolve_seed
 from ..validation import check_rho
-from .model import WellMixed
+from .definition import WellMixedParams
 from .observables import patch_interface_weights
 
 __all__ = [
@@ -159,7 +159,7 @@ def schmitt_unjamming_time(t: Sequence[float] | np.ndarray, x: Sequence[float] |
 # ---------------------------------------------------------------------------------------
 # absorbing states
 # ---------------------------------------------------------------------------------------
-def movable(model: WellMixed, counts: np.ndarray) -> np.ndarray:
+def movable(model: WellMixedParams, counts: np.ndarray) -> np.ndarray:
     """How many (origin, destination) residence pairs would change the city's state counts.
 
     ``sum_c sum_{s, s'} n_s (n_s' - delta_ss') c_s v_s' [p_c(s, s') > 0]`` over the agent types c
@@ -344,7 +344,7 @@ class Prediction:
     time: float
 
 
-def predict_fate(model: WellMixed, initial: np.ndarray, *, rho: float | None = None,
+def predict_fate(model: WellMixedParams, initial: np.ndarray, *, rho: float | None = None,
                  criterion: UnjammingCriterion = DEFAULT_CRITERION,
                  t_limit: float = DEFAULT_PREDICT_LIMIT, points: int = 50) -> Prediction:
     """Integrate eq. (2) from one city's own start and say whether it jams.
@@ -481,7 +481,7 @@ def _default_record_every(t_max: float) -> float:
     return t_max / 1000.0
 
 
-def follow_city(model: WellMixed, N: int, rho: float, t_max: float, *, seed: int,
+def follow_city(model: WellMixedParams, N: int, rho: float, t_max: float, *, seed: int,
                 replicate: int = 0, criterion: UnjammingCriterion = DEFAULT_CRITERION,
                 record_every: float | None = None, predict: bool = True,
                 predict_limit: float = DEFAULT_PREDICT_LIMIT,
@@ -696,10 +696,10 @@ class UnjammingResult(Ensemble):
         return out
 
 
-def check_city_inputs(model: WellMixed, N: Any, rho: Any, t_max: Any, replicates: Any
+def check_city_inputs(model: WellMixedParams, N: Any, rho: Any, t_max: Any, replicates: Any
                       ) -> tuple[int, float, float, int]:
     """Validate (N >= 2, 0 < rho < 1, t_max > 0, replicates >= 1), or a clear SchellingError."""
-    if not isinstance(model, WellMixed):
+    if not isinstance(model, WellMixedParams):
         raise SchellingError(f"model must be a WellMixed(K, T); got {model!r}")
     N = _check_int("N", N, 2, "the number of patches")
     rho = check_rho(rho)
@@ -708,7 +708,7 @@ def check_city_inputs(model: WellMixed, N: Any, rho: Any, t_max: Any, replicates
     return N, rho, t_max, replicates
 
 
-def unjamming(model: WellMixed, N: int, rho: float, t_max: float, replicates: int = 100,
+def unjamming(model: WellMixedParams, N: int, rho: float, t_max: float, replicates: int = 100,
               seed: SeedLike = None, *, criterion: UnjammingCriterion | None = None,
               record_every: float | None = None, predict: bool = True,
               predict_limit: float = DEFAULT_PREDICT_LIMIT, confidence: float = CONFIDENCE,
@@ -759,7 +759,7 @@ def survival_summary(times: np.ndarray, unjammed: np.ndarray, t_max: float, *,
             "median_unjammed": conditional_median(times[unjammed], confidence=confidence)}
 
 
-def _result(model: WellMixed, N: int, rho: float, rho_eff: float, t_max: float, seed: int,
+def _result(model: WellMixedParams, N: int, rho: float, rho_eff: float, t_max: float, seed: int,
             criterion: UnjammingCriterion, fates: list[CityFate], predict: bool,
             confidence: float, record_every: float | None) -> UnjammingResult:
     status = np.array([f.status for f in fates])

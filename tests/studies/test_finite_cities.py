@@ -1,5 +1,6 @@
 """The finite-cities study: the collapse residual on synthetic data with a known answer, and
-the study's Dataset computed through resumable sweeps (schelling.figures.finite_cities)."""
+the study's Dataset computed through resumable sweeps (schelling.studies.finite_cities),
+drawn by schelling.figures.finite_cities."""
 
 from __future__ import annotations
 
@@ -11,7 +12,8 @@ import pytest
 from scipy import stats
 
 from schelling import SchellingError
-from schelling.figures import finite_cities as fc
+from schelling.figures import finite_cities as fc_figure
+from schelling.studies import finite_cities as fc
 
 SIZES = np.array([100, 1000, 10000])
 
@@ -95,19 +97,19 @@ def test_a_rerun_resumes_from_the_stored_cities(study):
 
 def test_every_panel_draws_the_data(study, tmp_path):
     _, ds = study
-    ax = fc.draw(ds, panel="collapse-1/2")
+    ax = fc_figure.draw(ds, panel="collapse-1/2")
     assert len(ax.containers) == 2  # one error-bar curve per N
     x = ax.containers[0].lines[0].get_xdata()
     sel = ds["N"].values == 100
     np.testing.assert_allclose(np.sort(x), np.sort(ds["delta"].values[sel] * 10.0))
     for panel in fc.PANELS:
-        assert fc.draw(ds, panel=panel).has_data()
-    paths = fc.save_images(ds, tmp_path, panels=("collapse-1/2", "survival"))
+        assert fc_figure.draw(ds, panel=panel).has_data()
+    paths = fc_figure.save_images(ds, tmp_path, panels=("collapse-1/2", "survival"))
     assert [p.name for p in paths] == ["finite-cities-collapse-1-2.png",
                                       "finite-cities-survival.png"]
     assert all(p.stat().st_size > 1000 for p in paths)
     with pytest.raises(SchellingError, match="no panel"):
-        fc.draw(ds, panel="nope")
+        fc_figure.draw(ds, panel="nope")
 
 
 def test_settings_are_checked():

@@ -16,7 +16,6 @@ from __future__ import annotations
 import json
 import os
 from collections.abc import Iterable
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -27,9 +26,10 @@ from .. import __version__
 from .. import rules as _rules
 from ..errors import SchellingError
 from ..progress import bar
+from ..sweep.runners import current_scheduler, map_calls
 from ..validation import check_meanfield
-from .jamming import SCAN_GRID, jamming_point
-from .model import WellMixed
+from ..wellmixed import WellMixed
+from ..wellmixed.jamming import SCAN_GRID, jamming_point
 
 
 def grid(K_max: int, K_min: int = 3) -> list[tuple[int, int]]:
@@ -127,8 +127,10 @@ def phase_diagram(K_max: int = 30, *, tol: float = 1e-6, method: str = "adaptive
                   = None, K_min: int = 3, progress: bool | None = None,
                   points: Iterable[tuple[int, int]] | None = None,
                   rule_options: dict[str, Any] | None = None,
-                  phi: float = _rules.DEFAULT_PHI) -> PhaseDiagram:
-    """rho_c(K, T) over the grid, in ``workers`` processes (default: every core).
+                  phi: float = _rules.DEFAULT_PHI, scheduler: str | None = None
+                  ) -> PhaseDiagram:
+    """rho_c(K, T) over the grid, in ``workers`` processes (default: every core; or on the
+    Dask cluster ``scheduler``, through :func:`schelling.sweep.runners.map_calls`).
 
     ``store``: a JSON-lines file; points already there (same tol, method, rule options and
     phi) are reused, new ones are appended as they finish. ``rule_options``: the rule's
@@ -156,22 +158,23 @@ def phase_diagram(K_max: int = 30, *, tol: float = 1e-6, method: str = "adaptive
     pending = [kt for kt in todo if kt not in results]
     # big K first: they take longest
     pending.sort(key=lambda kt: -kt[0])
+    if scheduler is None and workers is None:
+        scheduler = current_scheduler()
     workers = workers or os.cpu_count() or 1
     with bar(total=len(todo), desc="phase diagram", enabled=progress, unit="point") as pbar:
         pbar.update(len(results))
         if pending:
-            with ProcessPoolExecutor(max_workers=min(workers, len(pending))) as pool:
-                futures = {pool.submit(_point, K, T, tol, method, dt, rule_options, phi): (K, T)
-                           for K, T in pending}
-                for fut in as_completed(futures):
-                    p = fut.result()
-                    results[(p["K"], p["T"])] = p
-                    if path is not None and "error" not in p:
-                        path.parent.mkdir(parents=True, exist_ok=True)
-                        with path.open("a") as fh:
-                            fh.write(json.dumps(p) + "\n")
-                            fh.flush()
-                            os.fsync(fh.fileno())
-                    pbar.update(1)
+            calls = [{"K": K, "T": T, "tol": tol, "method": method, "dt": dt,
+                      "rule_options": rule_options, "phi": phi} for K, T in pending]
+            n = min(workers, len(pending)) if scheduler in (None, "local") else None
+            for _, p in map_calls(_point, calls, workers=n, scheduler=scheduler):
+                results[(p["K"], p["T"])] = p
+                if path is not None and "error" not in p:
+                    path.parent.mkdir(parents=True, exist_ok=True)
+                    with path.open("a") as fh:
+                        fh.write(json.dumps(p) + "\n")
+                        fh.flush()
+                        os.fsync(fh.fileno())
+                pbar.update(1)
     ordered = [results[kt] for kt in todo]
     return PhaseDiagram(points=ordered, store=path)

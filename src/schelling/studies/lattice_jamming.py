@@ -33,7 +33,7 @@ import numpy as np
 import xarray as xr
 
 from ..errors import SchellingError
-from .phases import FROZEN, MIXED, X_SEGREGATED, run_sweep
+from .lattice_phases import FROZEN, MIXED, X_SEGREGATED, run_sweep
 
 #: Model A's mean-field jamming point for K = 9, T = 3 (converged integrator).
 MODEL_A_RHO_C = 0.0796145
@@ -298,8 +298,8 @@ def graph_run(params: Mapping[str, Any], seed: int | None) -> dict[str, Any]:
     ``graph.twin``): the graph (random ones drawn from the run's seed), then the run;
     the regime as for the lattice (frozen; else segregated if the late unlike-pair fraction
     is below 1/4; else mixed, i.e. undecided)."""
-    from .neighbourhoods import make_graph, simulate_twin
-    from .phases import classify
+    from ..lattice.neighbourhoods import make_graph, simulate_twin
+    from .lattice_phases import classify
 
     rng = np.random.default_rng(seed)
     graph = make_graph(params["graph"], int(params["L"]), rewire=float(params["rewire"]),
@@ -416,8 +416,8 @@ def twin_jamming(settings: TwinSettings = TWIN, *, seed: int = 2009,
                  progress: bool | None = None) -> TwinJamming:
     """rho_c(L) of the twin preset for every L and edge, the extrapolation, and the geometry
     control (sweep folders under ``out``: ``L{L}-{edge}/`` and ``graph-{name}-L{L}/``)."""
+    from ..lattice.neighbourhoods import make_graph
     from ..results import provenance
-    from .neighbourhoods import make_graph
 
     settings.validate()
     base = None if out is None else Path(out)

@@ -41,9 +41,9 @@ import numpy as np
 import xarray as xr
 
 from ..errors import SchellingError
+from ..lattice import Lattice
+from ..lattice.observables import check_grid, neighbour_counts
 from ..seeds import SeedLike
-from .model import Lattice
-from .observables import check_grid, neighbour_counts
 
 FROZEN, SEGREGATED, MIXED = "frozen", "segregated", "mixed"
 REGIMES: tuple[str, ...] = (FROZEN, SEGREGATED, MIXED)

@@ -1,4 +1,4 @@
-"""The lattice phase diagram (schelling.lattice.phases): the regime classifier on hand-made
+"""The lattice phase diagram (schelling.studies.lattice_phases): the regime classifier on hand-made
 time series, the diagram and its transition lines on hand-made tables of runs, determinism,
 and bad input."""
 
@@ -13,7 +13,7 @@ import pytest
 from schelling.cli import main
 from schelling.errors import SchellingError
 from schelling.lattice import Lattice
-from schelling.lattice import phases as P
+from schelling.studies import lattice_phases as P
 
 # ---- tolerances ------------------------------------------------------------------------------
 
@@ -295,7 +295,7 @@ def test_cli_refuses_bad_input_in_one_line(capsys):
 
 
 def test_cli_quick_diagram_json(capsys, tmp_path, monkeypatch):
-    import schelling.lattice.phases as phases
+    import schelling.studies.lattice_phases as phases
 
     monkeypatch.setattr(phases, "GAUVIN_QUICK", TINY)
     code = main(["lattice-phases", "--rule", "gauvin", "--quick", "--out",

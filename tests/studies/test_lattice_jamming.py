@@ -1,4 +1,4 @@
-"""Where the twin lattice jams (schelling.lattice.jamming) and the twin rule on other
+"""Where the twin lattice jams (schelling.studies.lattice_jamming) and the twin rule on other
 neighbourhood graphs (schelling.lattice.neighbourhoods)."""
 
 import math
@@ -9,8 +9,8 @@ import pytest
 from schelling.errors import SchellingError
 from schelling.lattice import Lattice
 from schelling.lattice import _graph_kernels as GK
-from schelling.lattice import jamming as J
 from schelling.lattice import neighbourhoods as N
+from schelling.studies import lattice_jamming as J
 
 # ---- the graphs --------------------------------------------------------------------------------
 

@@ -1,5 +1,5 @@
-"""The findings' computations (schelling.figures.variants) at small sizes: they are the package's
-own functions, and the thawing time of logit moves follows exp(1/(2 tau))."""
+"""The findings' computations (schelling.studies.rule_variants) at small sizes: they are the
+package's own functions, and the thawing time of logit moves follows exp(1/(2 tau))."""
 
 from __future__ import annotations
 
@@ -9,7 +9,8 @@ import pytest
 
 from schelling import rules
 from schelling.errors import SchellingError
-from schelling.figures import variants
+from schelling.figures import variants as variants_figure
+from schelling.studies import rule_variants as variants
 from schelling.wellmixed import WellMixed
 from schelling.wellmixed.jamming import jamming_point
 
@@ -22,7 +23,7 @@ def test_asymmetric_study_is_the_jamming_point_of_the_model():
     jp = jamming_point(WellMixed(9, rule=rules.threshold(3, 4)), tol=1e-3, eigen=False)
     assert (float(ds["rho_c_low"][0]), float(ds["rho_c_high"][0])) == jp.bracket
     assert ds["x_inf"].shape == (1, 2)
-    assert variants.draw(ds).get_xlabel().startswith("vacancy")
+    assert variants_figure.draw(ds).get_xlabel().startswith("vacancy")
 
 
 def test_thawing_time_grows_like_exp_of_half_over_tau():
@@ -34,7 +35,7 @@ def test_thawing_time_grows_like_exp_of_half_over_tau():
     assert np.all(np.isfinite(ds["t_segregate"]))
     assert np.all(np.diff(ds["t_segregate"].values) > 0)
     assert 0.42 < ds.attrs["fit_slope"] < 0.58
-    variants.draw(ds)
+    variants_figure.draw(ds)
 
 
 def test_unknown_study():

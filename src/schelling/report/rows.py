@@ -1,65 +1,20 @@
-"""Reproduce the paper: its four figures, two beyond it, and a table of its numbers beside ours.
-
-:func:`reproduce` computes each figure of :mod:`schelling.figures` (or reuses the data already
-saved for the same settings and seed), saves ``NAME.nc`` as soon as it is computed, draws
-``NAME.png`` and ``NAME.pdf``, and writes ``report.md``, ``report.json`` and ``report.html``
-(self-contained: the figures are embedded). :func:`build_report` makes the table from the
-figures' Datasets alone.
-
-Every row states its verdict and the tolerance it was decided with, derived from the
-quantity's own uncertainty:
-
-- a number the paper prints is held to the digits it printed (0.079615: half a unit of the
-  6th decimal, 5e-7) plus our own uncertainty;
-- a deterministic number of ours carries its bisection bracket, or the error of the
-  extrapolation or integration that made it;
-- a simulation mean carries k standard errors, k the Student-t quantile of a two-sided
-  probability :data:`TAIL` for its number of runs (divided among the points when several
-  are compared at once), so that a correct model is called "no" by one row with probability
-  about 0.3%.
-
-Rows of two kinds: ``paper`` rows compare with a number or a sentence of the paper (verdict
-"yes"/"no"); ``check`` rows compare two numbers of ours that the paper shows side by side
-without giving a number (verdict "consistent"/"inconsistent"). A row whose data were not
-computed says so.
-
-The paper's numbers and claims (Rogers & McKane, PRE 85, 041136, 2012):
-
-- rho_c ~ 0.079615 for K = 9, T = 3 (section II; forward Euler, step not given);
-- below rho_c the flow from the well-mixed start ends in a well-mixed equilibrium, above it
-  segregates (section II, Fig. 1); the lattice's transition "occurs at a different point";
-- K >= 3 and T < K/2 suffice for the transition (section II);
-- at rho = 0.08 the outcome of a run and the moment it unjams appear random, and the theory
-  lingers, then drops (Fig. 2);
-- R ~ (rho - rho_c)^(-1/2) (Fig. 3);
-- zeta grows like exp((rho(1-rho)/kappa - rho) t): 0.8 for Fig. 4's parameters (eq. 6 and
-  the solution below it).
-"""
+"""The verdict rows: each of the paper's numbers or claims beside ours, with the tolerance it
+was decided with (the :mod:`schelling.report` docstring says how each is derived)."""
 
 from __future__ import annotations
 
-import base64
-import html
-import inspect
 import json
 import math
-import os
-import tempfile
-import time
-from collections.abc import Callable, Mapping, Sequence
-from dataclasses import asdict, dataclass, field
-from datetime import UTC, datetime
-from pathlib import Path
-from typing import Any
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import xarray as xr
 
-from .errors import SchellingError
-from .figures import ALL_FIGURES, get
-from .figures._base import matches
-from .results import load, read_provenance, save
-from .seeds import SeedLike, resolve_seed
+from ..errors import SchellingError
+from ..figures import ALL_FIGURES, get
+from ..results import read_provenance
 
 #: The paper's value of rho_c (K = 9, T = 3), and half a unit of its last printed digit.
 PAPER_RHO_C = 0.079615
@@ -69,6 +24,9 @@ TAIL = 0.0027
 #: Model A's simulations are compared with the theory only this far from rho_c: closer, a
 #: finite city unjams at a random time (Fig. 2), which the N -> infinity line does not show.
 SIM_WINDOW = 0.01
+
+if TYPE_CHECKING:
+    from .render import Report
 
 
 def k_sigma(samples: int, comparisons: int = 1) -> float:
@@ -115,148 +73,6 @@ class Row:
             return "consistent" if self.agrees else "inconsistent"
         return "yes" if self.agrees else "no"
 
-
-@dataclass(frozen=True)
-class Report:
-    """The table of the paper's numbers beside ours, and what it was computed from."""
-
-    rows: list[Row]
-    figures: dict[str, dict[str, Any]]
-    created: str = field(default_factory=lambda: datetime.now(UTC).isoformat(timespec="seconds"))
-
-    def row(self, key: str) -> Row:
-        for r in self.rows:
-            if r.key == key:
-                return r
-        raise SchellingError(f"no row {key!r} in the report; rows: "
-                             f"{', '.join(r.key for r in self.rows)}")
-
-    def _count(self, check: bool, agrees: bool) -> int:
-        return sum(1 for r in self.rows if r.check == check and r.agrees is agrees)
-
-    @property
-    def agreed(self) -> int:
-        """Rows that agree with the paper."""
-        return self._count(False, True)
-
-    @property
-    def disagreed(self) -> int:
-        """Rows that differ from the paper."""
-        return self._count(False, False)
-
-    @property
-    def consistent(self) -> int:
-        return self._count(True, True)
-
-    @property
-    def inconsistent(self) -> int:
-        return self._count(True, False)
-
-    @property
-    def not_compared(self) -> int:
-        return sum(1 for r in self.rows if r.agrees is None)
-
-    def counts(self) -> str:
-        return (f"{self.agreed} rows agree with the paper, {self.disagreed} differ; "
-                f"{self.consistent} checks of our own numbers are consistent, "
-                f"{self.inconsistent} inconsistent; {self.not_compared} not compared.")
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"created": self.created, "figures": self.figures,
-                "agreed": self.agreed, "disagreed": self.disagreed,
-                "consistent": self.consistent, "inconsistent": self.inconsistent,
-                "not_compared": self.not_compared,
-                "rows": [_clean(asdict(r) | {"verdict": r.verdict}) for r in self.rows]}
-
-    def _title(self) -> tuple[str, str]:
-        from . import __version__
-
-        return ("Rogers & McKane (2012), reproduced",
-                "Jamming and pattern formation in models of segregation, Phys. Rev. E 85, "
-                f"041136. Computed by schelling {__version__} on {self.created}.")
-
-    COLUMNS = ("Fig.", "Quantity", "Paper", "Ours", "Tolerance", "Verdict", "Note")
-
-    def _cells(self, r: Row) -> list[str]:
-        return [r.figure, r.quantity, r.paper, r.ours, r.tolerance, r.verdict, r.note]
-
-    def to_markdown(self) -> str:
-        title, subtitle = self._title()
-        lines = [f"# {title}", "", f"*{subtitle}*", "",
-                 "| " + " | ".join(self.COLUMNS) + " |",
-                 "|" + "---|" * len(self.COLUMNS)]
-        for r in self.rows:
-            cells = self._cells(r)
-            if r.agrees is False:
-                cells[5] = f"**{cells[5]}**"
-            lines.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
-        lines += ["", self.counts(), "", "## Figures", ""]
-        for name, info in self.figures.items():
-            if not info.get("computed", False):
-                lines.append(f"- **{name}**: not computed.")
-                continue
-            seed = "none (deterministic)" if info["seed"] is None else info["seed"]
-            lines.append(f"- **{name}** (`{name}.png`, `{name}.pdf`, data `{name}.nc`): "
-                         f"{info['caption']}. Preset `{info['preset']}`, seed {seed}; "
-                         f"settings: {_compact(json.loads(info['parameters']))}.")
-        return "\n".join(lines) + "\n"
-
-    def to_html(self, images: Mapping[str, bytes] | None = None) -> str:
-        """The report as one self-contained HTML page; ``images`` maps a figure's name to its
-        PNG bytes, embedded as base64 (no external file is referenced)."""
-        title, subtitle = self._title()
-        esc = html.escape
-        head = "".join(f"<th>{esc(c)}</th>" for c in self.COLUMNS)
-        body = []
-        for r in self.rows:
-            css = {True: "ok", False: "bad", None: "none"}[r.agrees]
-            cells = "".join(f"<td>{esc(c)}</td>" for c in self._cells(r))
-            body.append(f'<tr class="{css}">{cells}</tr>')
-        figures = []
-        for name, info in self.figures.items():
-            if not info.get("computed", False):
-                figures.append(f"<li><b>{esc(name)}</b>: not computed.</li>")
-                continue
-            png = (images or {}).get(name)
-            img = (f'<img alt="{esc(name)}" src="data:image/png;base64,'
-                   f'{base64.b64encode(png).decode("ascii")}">' if png else "")
-            seed = "none (deterministic)" if info["seed"] is None else info["seed"]
-            figures.append(
-                f'<figure id="{esc(name)}">{img}<figcaption><b>{esc(name)}</b>: '
-                f"{esc(info['caption'])}. Preset <code>{esc(str(info['preset']))}</code>, "
-                f"seed {esc(str(seed))}; settings: "
-                f"{esc(_compact(json.loads(info['parameters'])))}.</figcaption></figure>")
-        return _HTML.format(title=esc(title), subtitle=esc(subtitle), head=head,
-                            body="\n".join(body), counts=esc(self.counts()),
-                            figures="\n".join(figures))
-
-
-_HTML = """<!DOCTYPE html>
-<html lang="en"><head><meta charset="utf-8"><title>{title}</title>
-<style>
-body {{ font-family: system-ui, sans-serif; max-width: 75em; margin: 2em auto; padding: 0 1em;
-       color: #222; }}
-table {{ border-collapse: collapse; font-size: 0.9em; }}
-th, td {{ border: 1px solid #ccc; padding: 0.3em 0.5em; vertical-align: top; text-align: left; }}
-th {{ background: #f2f2f2; }}
-tr.bad td:nth-child(6) {{ color: #b2182b; font-weight: bold; }}
-tr.ok td:nth-child(6) {{ color: #1a7a1a; }}
-tr.none td:nth-child(6) {{ color: #777; }}
-figure {{ display: inline-block; max-width: 36em; margin: 1em 1em 1em 0; vertical-align: top; }}
-figure img {{ max-width: 100%; }}
-figcaption {{ font-size: 0.85em; }}
-</style></head>
-<body>
-<h1>{title}</h1>
-<p><i>{subtitle}</i></p>
-<table><thead><tr>{head}</tr></thead><tbody>
-{body}
-</tbody></table>
-<p>{counts}</p>
-<h2>Figures</h2>
-{figures}
-</body></html>
-"""
 
 
 def _compact(params: dict[str, Any]) -> str:
@@ -639,6 +455,8 @@ def build_report(datasets: Mapping[str, xr.Dataset]) -> Report:
     ``datasets`` maps figure names (:data:`schelling.figures.ALL_FIGURES`) to what
     ``NAME.compute`` returned; a figure left out gives rows marked "not computed".
     """
+    from .render import Report
+
     unknown = sorted(set(datasets) - set(ALL_FIGURES))
     if unknown:
         raise SchellingError(f"unknown figure(s) {', '.join(unknown)}; the figures are "
@@ -661,169 +479,3 @@ def build_report(datasets: Mapping[str, xr.Dataset]) -> Report:
     return Report(rows=rows, figures=figures)
 
 
-# ----------------------------------------------------------------------------------------
-# reproduce
-# ----------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class FigureOutput:
-    """What :func:`reproduce` or :func:`build_figure` did for one figure."""
-
-    name: str
-    status: str  # "computed" or "reused"
-    nc: str
-    png: str
-    pdf: str
-    seconds: float
-
-
-@dataclass(frozen=True)
-class Reproduction:
-    """The result of :func:`reproduce`: files written and the report."""
-
-    out: str
-    figures: list[FigureOutput]
-    report: Report
-    report_md: str
-    report_json: str
-    report_html: str
-    seconds: float
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"out": self.out, "seconds": self.seconds,
-                "figures": {f.name: asdict(f) for f in self.figures},
-                "report_md": self.report_md, "report_json": self.report_json,
-                "report_html": self.report_html, "report": self.report.to_dict()}
-
-
-def _write_text(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".part", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it private; a report is for reading
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
-def _selected(only: Sequence[str] | str | None) -> list[str]:
-    if only is None:
-        return list(ALL_FIGURES)
-    names = [n.strip() for n in (only.split(",") if isinstance(only, str) else only)]
-    names = [f"fig{n}" if n.isdigit() else n for n in names if n]
-    for n in names:
-        get(n)  # validates
-    if not names:
-        raise SchellingError(f"only: name at least one figure ({', '.join(ALL_FIGURES)})")
-    return [n for n in ALL_FIGURES if n in names]
-
-
-def _expected(name: str, quick: bool, seed: int, overrides: Mapping[str, Any]
-              ) -> tuple[Any, int | None]:
-    from .figures._base import resolve_settings
-
-    mod = get(name)
-    settings = resolve_settings(name, mod.QUICK if quick else mod.FULL, None, overrides)
-    return settings, (seed if getattr(mod, "STOCHASTIC", True) else None)
-
-
-def _out_dir(out: str | os.PathLike[str]) -> Path:
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise SchellingError(f"--out must be a directory; {str(out)!r} is a file")
-    out.mkdir(parents=True, exist_ok=True)
-    return out
-
-
-def _saved(out: Path, name: str, settings: Any, seed: int | None) -> xr.Dataset | None:
-    """The data saved in ``out`` for this figure, settings and seed (None if there are
-    none, or they are for other settings, or unreadable)."""
-    nc = out / f"{name}.nc"
-    if not nc.exists():
-        return None
-    try:
-        old = load(nc)
-    except (OSError, ValueError):
-        return None
-    return old if matches(old, name, settings, seed) else None
-
-
-def build_figure(name: str, out: str | os.PathLike[str] = ".", *, quick: bool = False,
-                 seed: SeedLike = 1, force: bool = False, workers: int | None = None,
-                 progress: bool | None = None, dpi: int = 150,
-                 overrides: Mapping[str, Any] | None = None) -> FigureOutput:
-    """Compute (or reuse) one figure's data and draw it: ``out/NAME.nc``, ``.png``, ``.pdf``.
-
-    The data saved in ``out`` are reused if they were computed with the same settings
-    (``quick`` picks the QUICK preset; ``overrides`` replace single settings) and seed, unless
-    ``force``; new data are saved as soon as they are computed.
-    """
-    import matplotlib.pyplot as plt
-
-    mod = get(name)
-    seed = resolve_seed(seed)
-    out = _out_dir(out)
-    overrides = dict(overrides or {})
-    settings, expected_seed = _expected(name, quick, seed, overrides)
-    t0 = time.perf_counter()
-    ds = None if force else _saved(out, name, settings, expected_seed)
-    status = "reused"
-    nc = out / f"{name}.nc"
-    if ds is None:
-        kwargs: dict[str, Any] = {"quick": quick, "seed": seed, "progress": progress,
-                                  **overrides}
-        if "workers" in inspect.signature(mod.compute).parameters:
-            kwargs["workers"] = workers
-        ds = mod.compute(**kwargs)
-        save(ds, nc)
-        status = "computed"
-    ax = mod.draw(ds)
-    png, pdf = out / f"{name}.png", out / f"{name}.pdf"
-    ax.figure.savefig(png, dpi=dpi)
-    ax.figure.savefig(pdf)
-    plt.close(ax.figure)
-    return FigureOutput(name=name, status=status, nc=str(nc), png=str(png), pdf=str(pdf),
-                        seconds=round(time.perf_counter() - t0, 3))
-
-
-def reproduce(out: str | os.PathLike[str] = "paper-figures", *, quick: bool = False,
-              seed: SeedLike = 1, force: bool = False, only: Sequence[str] | str | None = None,
-              workers: int | None = None, progress: bool | None = None,
-              dpi: int = 150) -> Reproduction:
-    """Reproduce the paper's figures, and two beyond it, and write the report into ``out``.
-
-    For each figure (``only`` a subset, e.g. ``"fig1,fig3"``) :func:`build_figure`: reuse
-    ``out/NAME.nc`` if it was computed with the same settings and seed, unless ``force``;
-    else compute it and save it at once, so an interrupted run resumes where it stopped.
-    Then draw ``NAME.png`` and ``NAME.pdf``. The report (``report.md``, ``report.json``,
-    ``report.html`` with the figures embedded) covers every figure whose data in ``out``
-    match the settings, computed now or before. ``workers`` processes share the simulations
-    (default: all cores); results do not depend on it.
-    """
-    t_start = time.perf_counter()
-    seed = resolve_seed(seed)
-    out = _out_dir(out)
-    names = _selected(only)
-    datasets: dict[str, xr.Dataset] = {}
-    outputs: list[FigureOutput] = []
-    for name in ALL_FIGURES:
-        if name in names:
-            outputs.append(build_figure(name, out, quick=quick, seed=seed, force=force,
-                                        workers=workers, progress=progress, dpi=dpi))
-        settings, expected_seed = _expected(name, quick, seed, {})
-        ds = _saved(out, name, settings, expected_seed)
-        if ds is not None:
-            datasets[name] = ds
-    report = build_report(datasets)
-    images = {name: (out / f"{name}.png").read_bytes() for name in datasets
-              if (out / f"{name}.png").exists()}
-    md, js, page = out / "report.md", out / "report.json", out / "report.html"
-    _write_text(md, report.to_markdown())
-    _write_text(js, json.dumps(report.to_dict(), indent=1) + "\n")
-    _write_text(page, report.to_html(images))
-    return Reproduction(out=str(out), figures=outputs, report=report, report_md=str(md),
-                        report_json=str(js), report_html=str(page),
-                        seconds=round(time.perf_counter() - t_start, 3))
