@@ -36,7 +36,14 @@ class _Required:
 #: Default of a parameter that must be given.
 REQUIRED: Any = _Required()
 
-_TYPE_NAMES = {int: "a whole number", float: "a number", str: "a string", bool: "true or false"}
+
+class Number(float):
+    """Marker type of a parameter that may be an integer or a float (kept as given), e.g. the
+    lattice's ``T``: a count for one preset, a share for another."""
+
+
+_TYPE_NAMES = {int: "an integer (a whole number)", float: "a number", str: "a string",
+               bool: "true or false", Number: "a number"}
 
 
 def _plain(value: Any) -> Any:
@@ -58,6 +65,7 @@ class Parameter:
     command-line option (default ``--`` + name, underscores as dashes), ``log`` and ``step``
     shape the explorer's slider. ``too_large`` is the message for a value above ``maximum``
     when the bound is a limit of the tool rather than of the model (``{value}`` is replaced).
+    ``note`` adds a detail to the command-line help only.
     """
 
     name: str
@@ -76,11 +84,16 @@ class Parameter:
     log: bool = False
     step: float | None = None
     too_large: str | None = None
+    note: str = ""
 
     # ---- validation -------------------------------------------------------------------
-    def check(self, value: Any) -> Any:
+    def check(self, value: Any, *, strict: bool = False) -> Any:
         """``value`` converted to the declared type and checked against the declared range;
-        a :class:`SchellingError` naming the parameter, its range and what was given."""
+        a :class:`SchellingError` naming the parameter, its range and what was given.
+
+        ``strict``: an integer parameter refuses a float even with a whole value (the Python
+        API: ``WellMixed(K=9.0)`` is a mistake; the command line and sweep files write
+        ``1e6``)."""
         value = _plain(value)
         if value is None and self.default is None:
             return None
@@ -89,20 +102,27 @@ class Parameter:
                 raise SchellingError(f"{self.name} must be one of {', '.join(self.choices)}; "
                                      f"got {value!r}")
             return value
-        value = self._coerce(value)
-        if self.type in (int, float):
+        value = self.coerce(value, strict=strict)
+        if self.type in (int, float, Number):
             self._check_range(value)
         return value
 
-    def _coerce(self, value: Any) -> Any:
+    def coerce(self, value: Any, *, strict: bool = False) -> Any:
+        """``value`` in the declared type, its range not checked (a sweep's canonical value:
+        equal values give equal task identities); ``None`` kept where the default is."""
+        value = _plain(value)
+        if value is None and self.default is None:
+            return None
         kind = self.type
         ok: bool
         if kind is bool:
             ok = isinstance(value, bool)
         elif kind is int:
-            if isinstance(value, float) and value.is_integer():
+            if isinstance(value, float) and value.is_integer() and not strict:
                 value = int(value)
             ok = isinstance(value, int) and not isinstance(value, bool)
+        elif kind is Number:
+            ok = isinstance(value, int | float) and not isinstance(value, bool)
         elif kind is float:
             ok = isinstance(value, int | float) and not isinstance(value, bool)
             if ok:
@@ -112,7 +132,7 @@ class Parameter:
         else:  # a declared class: accept its instances
             ok = isinstance(value, kind)
         if not ok:
-            raise SchellingError(f"{self.describe()} must be {_TYPE_NAMES.get(kind, kind)}; "
+            raise SchellingError(f"{self.name} must be {_TYPE_NAMES.get(kind, kind)}; "
                                  f"got {self.name}={value!r}")
         return value
 
@@ -158,7 +178,9 @@ class Parameter:
     def help_text(self) -> str:
         """The help of the option: what it is, its range, unit, equation and default."""
         parts = [self.help] if self.help else []
-        if self.type in (int, float) and not self.choices and \
+        if self.note:
+            parts.append(self.note)
+        if self.type in (int, float, Number) and not self.choices and \
                 (self.minimum is not None or self.maximum is not None):
             parts.append(f"must {self.range_text()}")
         if self.unit:
@@ -176,13 +198,19 @@ class Parameter:
         base = self.type
 
         def convert(text: str) -> Any:
+            number: Any
             try:
-                number = float(text) if base is int else base(text)
+                number = int(text) if base in (int, Number) else base(text)
             except ValueError:
-                raise argparse.ArgumentTypeError(
-                    f"must be {_TYPE_NAMES.get(base, base)}; got {text}") from None
-            if base is int:
-                if not (math.isfinite(number) and float(number).is_integer()):
+                try:  # 1e6 for an integer; 0.5 for a number
+                    number = float(text) if base in (int, Number) else None
+                except ValueError:
+                    number = None
+                if number is None:
+                    raise argparse.ArgumentTypeError(
+                        f"must be {_TYPE_NAMES.get(base, base)}; got {text}") from None
+            if base is int and isinstance(number, float):
+                if not (math.isfinite(number) and number.is_integer()):
                     raise argparse.ArgumentTypeError(f"must be a whole number; got {text}")
                 number = int(number)
             try:
@@ -266,6 +294,14 @@ class Parameters:
     def names(self) -> tuple[str, ...]:
         return tuple(self._params)
 
+    def items(self) -> Iterable[tuple[str, Parameter]]:
+        """``(name, declaration)`` pairs, in order (the set read as a mapping)."""
+        return self._params.items()
+
+    def without(self, *names: str) -> Parameters:
+        """The set less the named parameters."""
+        return Parameters(*(p for p in self if p.name not in names))
+
     def select(self, *names: str) -> Parameters:
         """The named parameters only, in the order given."""
         return Parameters(*(self._params[n] for n in names))
@@ -282,7 +318,7 @@ class Parameters:
         return {p.name: p.default for p in self if p.default is not REQUIRED}
 
     def check(self, values: Mapping[str, Any], *, partial: bool = False,
-              what: str = "") -> dict[str, Any]:
+              what: str = "", strict: bool = False) -> dict[str, Any]:
         """Every value checked; defaults filled in; unknown names and missing required ones
         refused (``partial``: missing ones are left out instead)."""
         unknown = sorted(set(values) - set(self._params))
@@ -293,7 +329,7 @@ class Parameters:
         out: dict[str, Any] = {}
         for p in self:
             if p.name in values:
-                out[p.name] = p.check(values[p.name])
+                out[p.name] = p.check(values[p.name], strict=strict)
             elif p.default is not REQUIRED:
                 if not partial:
                     out[p.name] = p.default
@@ -315,3 +351,19 @@ class Parameters:
 
     def to_json(self) -> list[dict[str, Any]]:
         return [p.to_json() for p in self]
+
+
+# ---- parameters every stochastic run shares ---------------------------------------------
+#: The seed, the number of replicates and the first replicate's number (replicate ``i`` draws
+#: from its own stream of the seed, so it can be rerun alone).
+RUN = Parameters(
+    Parameter("seed", int, None, minimum=0, label="seed",
+              help="random seed (default: fresh, and reported)"),
+    Parameter("replicates", int, 1, minimum=1, help="number of replicates"),
+    Parameter("first_replicate", int, 0, minimum=0,
+              help="index of the first replicate, to rerun replicate i alone"),
+)
+
+#: The vacancy density, a parameter of every model's city.
+RHO = Parameter("rho", float, REQUIRED, "the vacancy density", minimum=0.0, maximum=1.0,
+                open_minimum=True, open_maximum=True, label="rho (vacancy density)")

@@ -99,6 +99,7 @@ from typing import Any, ClassVar, Literal
 import numpy as np
 
 from .errors import SchellingError
+from .rule_options import COMPARES, DEFAULT_PHI, DEFAULT_T, OPTION_KEYS  # noqa: F401 (declared once)
 
 __all__ = [
     "DEFAULT_PHI",
@@ -135,17 +136,13 @@ __all__ = [
 #: Table index of each agent type.
 A, B = 0, 1
 TYPE_NAMES = ("A", "B")
-#: The threshold of the paper (K = 9, T = 3), used when no threshold is given.
-DEFAULT_T = 3
+#: The threshold of the paper (K = 9, T = 3), used when no threshold is given (declared, with the
+#: other flat options and phi, in schelling.rule_options).
 #: Slack for comparing a count with a share times a count (1/3 of 3 neighbours is 1): the same as
 #: the lattice presets use, so that their tables come out identical.
 _EPS = 1e-9
 
-#: Equal groups: the paper's city.
-DEFAULT_PHI = 0.5
-
 Compare = Literal["tolerance", "origin"]
-COMPARES: tuple[str, ...] = ("tolerance", "origin")
 
 
 # ----------------------------------------------------------------------------------------
@@ -826,10 +823,6 @@ def from_dict(d: Mapping[str, Any]) -> Rule:
     except TypeError as err:
         raise SchellingError(f"bad description of a rule {dict(d)!r}: {err}") from None
 
-
-#: The flat options that :func:`from_options` takes (the CLI's and the sweep files' keys).
-OPTION_KEYS: tuple[str, ...] = ("T", "T_A", "T_B", "share", "share_B", "strict", "temperature",
-                                "compare", "push")
 
 
 def from_options(*, T: int | None = None, T_A: int | None = None, T_B: int | None = None,

@@ -9,18 +9,46 @@ lattice as presets of one engine that takes any rule of :mod:`schelling.rules`
 (0.5, True)
 """
 
-from .model import Lattice, lattice_from_options, neighbourhood_offsets
-from .observables import (
-    AcceptableVacancies,
-    acceptable_vacancies,
-    cluster_sizes,
-    interface_density,
-    neighbour_counts,
-    segregation_coefficient,
-    unhappy_fraction,
-)
-from .plotting import animate, plot_snapshot
-from .stochastic import LatticeEnsemble, LatticeObservation, LatticeRun, random_city, simulate
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+#: Where each public name lives, imported on first use (PEP 562): a command that needs one
+#: part of the model (or only its parameter declarations) does not load the rest.
+_LAZY: dict[str, str] = {
+    "Lattice": ".model",
+    "lattice_from_options": ".model",
+    "neighbourhood_offsets": ".model",
+    "AcceptableVacancies": ".observables",
+    "acceptable_vacancies": ".observables",
+    "cluster_sizes": ".observables",
+    "interface_density": ".observables",
+    "neighbour_counts": ".observables",
+    "segregation_coefficient": ".observables",
+    "unhappy_fraction": ".observables",
+    "animate": ".plotting",
+    "plot_snapshot": ".plotting",
+    "LatticeEnsemble": ".stochastic",
+    "LatticeObservation": ".stochastic",
+    "LatticeRun": ".stochastic",
+    "random_city": ".stochastic",
+    "simulate": ".stochastic",
+}
+
+
+def __getattr__(name: str) -> Any:
+    where = _LAZY.get(name)
+    if where is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(where, __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
+
 
 __all__ = [
     "AcceptableVacancies",

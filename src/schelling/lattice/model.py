@@ -61,6 +61,15 @@ import numpy as np
 from .. import rules as _rules
 from ..errors import SchellingError
 from ..validation import check_lattice
+from . import params as _params
+from .params import (  # noqa: F401 (the presets' names and defaults, declared once)
+    BOUNDARIES,
+    DEFAULT_T,
+    DEFAULT_WANTED_SHARE,
+    NEIGHBOURHOODS,
+    RULES,
+    SCHEDULES,
+)
 
 if TYPE_CHECKING:
     from ._tables import KernelTables
@@ -71,15 +80,6 @@ Boundary = Literal["periodic", "free"]
 Neighbourhood = Literal["moore", "von_neumann"]
 Schedule = Literal["pairs", "sweep"]
 
-RULES: tuple[str, ...] = ("twin", "gauvin", "classic")
-BOUNDARIES: tuple[str, ...] = ("periodic", "free")
-NEIGHBOURHOODS: tuple[str, ...] = ("moore", "von_neumann")
-SCHEDULES: tuple[str, ...] = ("pairs", "sweep")
-
-#: The default threshold of each preset that takes one.
-DEFAULT_T: dict[str, float] = {"twin": 3, "gauvin": 0.5}
-#: The classic rule's default wanted share (NetLogo's default %-similar-wanted = 30).
-DEFAULT_WANTED_SHARE = 0.3
 
 VACANT, A, B = 0, 1, 2
 
@@ -165,15 +165,9 @@ class Lattice:
         if not isinstance(rule, _rules.Rule) and rule not in RULES:
             raise SchellingError(f"rule must be one of {', '.join(RULES)} or a rule of "
                                  f"schelling.rules (e.g. rules.threshold(3)); got rule={rule!r}")
-        if self.boundary not in BOUNDARIES:
-            raise SchellingError(
-                f"boundary must be 'periodic' or 'free'; got boundary={self.boundary!r}"
-            )
-        if self.neighbourhood not in NEIGHBOURHOODS:
-            raise SchellingError(
-                "neighbourhood must be 'moore' or 'von_neumann'; "
-                f"got neighbourhood={self.neighbourhood!r}"
-            )
+        declared = _params.PARAMS  # the declared choices, and the type of L
+        declared["boundary"].check(self.boundary)
+        declared["neighbourhood"].check(self.neighbourhood)
         if not _is_int(self.radius) or self.radius < 1:
             raise SchellingError(f"radius must be a positive integer; got radius={self.radius!r}")
         object.__setattr__(self, "radius", int(self.radius))
@@ -182,8 +176,7 @@ class Lattice:
             raise SchellingError(
                 f"radius={self.radius} gives {n} neighbours; at most 255 are supported"
             )
-        if not _is_int(self.L):
-            raise SchellingError(f"L must be an integer; got L={self.L!r}")
+        declared["L"].coerce(self.L, strict=True)
         if self.L < 2 * self.radius + 1:
             raise SchellingError(
                 f"L must be at least {2 * self.radius + 1} (2*radius + 1) for a "

@@ -19,19 +19,40 @@ Above the boundary rho* the homogeneous state is stable:
 0.2331
 """
 
-from .linear import (
-    Linearisation,
-    LinearPrediction,
-    ModeRates,
-    growth_rates,
-    linear_prediction,
-    linearisation,
-    stability_boundary,
-    stability_diagram,
-)
-from .meanfield import RingTrajectory
-from .model import Ring
-from .stochastic import RingEnsemble
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+#: Where each public name lives, imported on first use (PEP 562): a command that needs one
+#: part of the model (or only its parameter declarations) does not load the rest.
+_LAZY: dict[str, str] = {
+    "Linearisation": ".linear",
+    "LinearPrediction": ".linear",
+    "ModeRates": ".linear",
+    "growth_rates": ".linear",
+    "linear_prediction": ".linear",
+    "linearisation": ".linear",
+    "stability_boundary": ".linear",
+    "stability_diagram": ".linear",
+    "RingTrajectory": ".meanfield",
+    "Ring": ".model",
+    "RingEnsemble": ".stochastic",
+}
+
+
+def __getattr__(name: str) -> Any:
+    where = _LAZY.get(name)
+    if where is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(where, __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
+
 
 __all__ = [
     "LinearPrediction",

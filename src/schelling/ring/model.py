@@ -24,9 +24,8 @@ import numpy as np
 
 from ..errors import SchellingError
 from ..validation import check_at_most, check_memory
-
-#: Widest smoothing of the threshold: Theta_kappa(1) = 0.51 at kappa = 100.
-MAX_KAPPA = 100.0
+from . import params as _params
+from .params import MAX_KAPPA  # noqa: F401 (declared once, with the other parameters)
 
 if TYPE_CHECKING:
     import xarray as xr
@@ -35,18 +34,6 @@ if TYPE_CHECKING:
     from .linear import Linearisation, ModeRates
     from .meanfield import RingTrajectory
     from .stochastic import RingEnsemble
-
-
-def _as_float(name: str, value: Any) -> float:
-    if isinstance(value, bool):
-        raise SchellingError(f"{name} must be a number; got {name}={value!r}")
-    try:
-        out = float(value)
-    except (TypeError, ValueError):
-        raise SchellingError(f"{name} must be a number; got {name}={value!r}") from None
-    if not math.isfinite(out):
-        raise SchellingError(f"{name} must be a finite number; got {name}={value!r}")
-    return out
 
 
 @dataclass(frozen=True)
@@ -66,29 +53,12 @@ class Ring:
     kappa: float
 
     def __post_init__(self) -> None:
-        if isinstance(self.N, bool) or not isinstance(self.N, int | np.integer):
-            raise SchellingError(f"N (the number of patches) must be an integer; got N={self.N!r}")
-        if self.N < 3:
-            raise SchellingError(
-                f"N (the number of patches on the ring) must be at least 3, so that a patch "
-                f"has two distinct neighbours; got N={self.N}"
-            )
-        check_memory(64.0 * self.N, f"a ring of N={self.N} patches", "choose a smaller N")
-        tau = _as_float("tau", self.tau)
-        if not 0.0 < tau < 1.0:
-            raise SchellingError(
-                f"tau = T/K (the tolerated fraction of the other type) must lie strictly "
-                f"between 0 and 1; got tau={self.tau}"
-            )
-        kappa = _as_float("kappa", self.kappa)
-        if not kappa > 0.0:
-            raise SchellingError(
-                f"kappa (the width of the smoothed threshold) must be positive; "
-                f"got kappa={self.kappa}"
-            )
-        check_at_most("kappa", kappa, MAX_KAPPA, "beyond it Theta_kappa is flat to 2% over "
-                                                 "the whole range of its argument")
-        object.__setattr__(self, "N", int(self.N))
+        declared = _params.PARAMS  # types and ranges as declared, with their messages
+        N = declared["N"].check(self.N, strict=True)
+        check_memory(64.0 * N, f"a ring of N={N} patches", "choose a smaller N")
+        tau = declared["tau"].check(self.tau)
+        kappa = declared["kappa"].check(self.kappa)
+        object.__setattr__(self, "N", N)
         object.__setattr__(self, "tau", tau)
         object.__setattr__(self, "kappa", kappa)
 

@@ -24,11 +24,42 @@ Finite cities, simulated exactly: replicate ``i`` depends only on the seed and `
 True
 """
 
-from .jamming import JammingPoint, RelaxationFit, jamming_point, relaxation_times, x_inf_curve
-from .meanfield import Trajectory, integrate
-from .model import StateSpace, WellMixed
-from .steady import SteadyState, end_state, segregated_equilibrium
-from .stochastic import WellMixedEnsemble
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+#: Where each public name lives, imported on first use (PEP 562): a command that needs one
+#: part of the model (or only its parameter declarations) does not load the rest.
+_LAZY: dict[str, str] = {
+    "JammingPoint": ".jamming",
+    "RelaxationFit": ".jamming",
+    "jamming_point": ".jamming",
+    "relaxation_times": ".jamming",
+    "x_inf_curve": ".jamming",
+    "Trajectory": ".meanfield",
+    "integrate": ".meanfield",
+    "StateSpace": ".model",
+    "WellMixed": ".model",
+    "SteadyState": ".steady",
+    "end_state": ".steady",
+    "segregated_equilibrium": ".steady",
+    "WellMixedEnsemble": ".stochastic",
+}
+
+
+def __getattr__(name: str) -> Any:
+    where = _LAZY.get(name)
+    if where is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(where, __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
+
 
 __all__ = [
     "JammingPoint",

@@ -1,0 +1,115 @@
+"""Start-up time of the command line: how long a command takes from the shell prompt.
+
+Each command is run as a fresh process, ``--repeats`` times after one warm-up run (which fills
+the byte-code and numba caches), in the way of hyperfine; the median wall time is reported.
+With ``--baseline REF`` the same commands also run against the package as it was at the git
+commit REF (its ``src`` exported to a temporary directory and put first on ``PYTHONPATH``),
+interleaved run by run with the current tree, so that both see the same load on a shared
+machine and the ratio is fair.
+
+    python benchmarks/bench_startup.py [--repeats 11] [--baseline 0de951b]
+
+Prints a table and writes benchmarks/results/startup.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tarfile
+import tempfile
+import time
+from io import BytesIO
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+COMMANDS: dict[str, list[str]] = {
+    "--version": ["--version"],
+    "--help": ["--help"],
+    "simulate wellmixed --t-max 1": ["simulate", "wellmixed", "--N", "1000", "--K", "9",
+                                     "--T", "3", "--rho", "0.1", "--t-max", "1",
+                                     "--seed", "1"],
+    "jamming --help": ["jamming", "--help"],
+}
+
+
+def _export(ref: str, into: Path) -> Path:
+    """The ``src`` tree of git commit ``ref``, written under ``into``."""
+    blob = subprocess.run(["git", "-C", str(ROOT), "archive", ref, "src"], check=True,
+                          capture_output=True).stdout
+    with tarfile.open(fileobj=BytesIO(blob)) as tar:
+        tar.extractall(into, filter="data")
+    return into / "src"
+
+
+def _run(args: list[str], src: Path) -> float:
+    env = {**os.environ, "PYTHONPATH": str(src)}
+    start = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "schelling.cli", *args], env=env, check=True,
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return time.perf_counter() - start
+
+
+def _which(src: Path) -> str:
+    env = {**os.environ, "PYTHONPATH": str(src)}
+    return subprocess.run([sys.executable, "-c", "import schelling; print(schelling.__file__)"],
+                          env=env, check=True, capture_output=True, text=True).stdout.strip()
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--repeats", type=int, default=11)
+    ap.add_argument("--baseline", default=None, help="git commit to compare with")
+    ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "startup.json"))
+    opts = ap.parse_args()
+
+    trees = {"current": ROOT / "src"}
+    with tempfile.TemporaryDirectory() as tmp:
+        if opts.baseline:
+            trees["baseline"] = _export(opts.baseline, Path(tmp))
+        for name, src in trees.items():  # each run imports the tree it is meant to
+            assert _which(src).startswith(str(src)), (name, _which(src))
+        times: dict[str, dict[str, list[float]]] = {t: {c: [] for c in COMMANDS}
+                                                    for t in trees}
+        for label, args in COMMANDS.items():
+            for src in trees.values():
+                _run(args, src)  # warm-up: byte-code and numba caches
+            for _ in range(opts.repeats):
+                for tree, src in trees.items():
+                    times[tree][label].append(_run(args, src))
+
+    rows = []
+    print(f"{'command':34s}" + "".join(f"{t + ' (s)':>16s}" for t in trees)
+          + ("   ratio" if len(trees) > 1 else ""))
+    for label in COMMANDS:
+        med = {t: statistics.median(times[t][label]) for t in trees}
+        row = {"command": "schelling " + label, "argv": COMMANDS[label],
+               **{f"{t}_median_s": med[t] for t in trees},
+               **{f"{t}_runs_s": times[t][label] for t in trees}}
+        if "baseline" in med:
+            row["speedup"] = med["baseline"] / med["current"]
+        rows.append(row)
+        print(f"{label:34s}" + "".join(f"{med[t]:16.3f}" for t in trees)
+              + (f"{row['speedup']:8.2f}" if "speedup" in row else ""))
+    result = {
+        "benchmark": "command-line start-up (fresh process, median wall time)",
+        "repeats": opts.repeats, "baseline": opts.baseline,
+        "machine": {"platform": platform.platform(), "processor": platform.processor(),
+                    "python": platform.python_version(), "cpus": os.cpu_count(),
+                    "note": "2 cores shared with other jobs; runs interleaved current/baseline"},
+        "rows": rows,
+    }
+    out = Path(opts.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(result, indent=2) + "\n")
+    print(f"written to {out}")
+
+
+if __name__ == "__main__":
+    main()

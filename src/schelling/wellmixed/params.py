@@ -1,0 +1,61 @@
+"""Model A's parameters, declared once (paper section II; docs/conventions.md, "Model A").
+
+Every interface is generated from :data:`PARAMS` (and the rule options of
+:mod:`schelling.rule_options`): the checks of :class:`~schelling.wellmixed.WellMixed` and of
+:func:`~schelling.wellmixed.stochastic.simulate`, the options of ``schelling simulate
+wellmixed``, ``meanfield``, ``jamming`` and ``relaxation``, the keys of the sweep kinds
+``wellmixed.*`` and the explorer's controls. The constants every layer shares (the engines'
+names, the jamming threshold, the integrators' names) are defined here and nowhere else.
+
+This module imports nothing heavy: a command line is built from it without numpy.
+"""
+
+from __future__ import annotations
+
+from ..params import REQUIRED, RHO, RUN, Parameter, Parameters
+
+#: The engines of :func:`schelling.wellmixed.stochastic.simulate` (``auto`` first: the default).
+ENGINES: tuple[str, ...] = ("auto", "rejection-free", "pairs", "micro")
+#: A replicate has unjammed once its interface density x falls below this: jammed states have
+#: x near 0.45, segregated ones near 0 (Fig. 2).
+JAM_THRESHOLD = 0.25
+#: The integrators of eq. (2): adaptive Dormand-Prince, or forward Euler (the paper's scheme).
+METHODS: tuple[str, ...] = ("adaptive", "euler")
+#: The mean field's initial states.
+INITIALS: tuple[str, ...] = ("well-mixed", "segregated")
+#: The widest bisection bracket for rho_c one may ask for (the scan that brackets it steps by
+#: 0.025).
+MAX_TOL = 0.01
+
+PARAMS = Parameters(
+    Parameter("K", int, 9, "residences per patch", minimum=2, equation="eq. (2)",
+              label="K (residences per patch)"),
+    Parameter("N", int, 1000, minimum=1, label="N (patches)",
+              help="number of patches, each of K residences (one unit of time is N steps)"),
+    RHO.replace(equation="eq. (2)",
+                note="each type gets round((1-rho)/2 N K) agents (with --phi: "
+                     "round(phi (1-rho) N K) A agents)"),
+    Parameter("t_max", float, REQUIRED, minimum=0.0, open_minimum=True,
+              unit="units of N steps", help="length of the run"),
+    *RUN,
+    Parameter("engine", str, ENGINES[0], choices=ENGINES,
+              help="auto (default: pairs or rejection-free, window by window, from the moves "
+                   "it counts), rejection-free (fast near jamming), pairs (only the steps that "
+                   "draw an agent, then a vacancy) or micro (step by step); the same process, "
+                   "each drawing its own numbers"),
+    Parameter("record_every", float, None, minimum=0.0, open_minimum=True,
+              help="time between recorded points (default t_max/200)"),
+    Parameter("jam_threshold", float, JAM_THRESHOLD, minimum=0.0, maximum=1.0,
+              open_minimum=True, help="a replicate unjams when x falls below this",
+              note="x lies in [0, 1]"),
+    Parameter("method", str, METHODS[0], choices=METHODS,
+              help="adaptive Dormand-Prince (default, converged) or forward Euler (the "
+                   "paper's scheme)"),
+    Parameter("dt", float, 0.01, minimum=0.0, open_minimum=True, help="Euler step"),
+    Parameter("initial", str, INITIALS[0], choices=INITIALS,
+              help="the initial state of eq. (2)"),
+    Parameter("tol", float, 1e-9, minimum=0.0, open_minimum=True, maximum=MAX_TOL,
+              help="width of the final bisection bracket of rho_c",
+              too_large=f"tol must be at most {MAX_TOL:g} (the scan that brackets rho_c "
+                        f"already steps by 0.025); got tol={{value:g}}"),
+)
