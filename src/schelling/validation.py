@@ -14,6 +14,7 @@ import os
 from typing import Any
 
 from .errors import SchellingError
+from .params import RHO
 
 #: Share of the memory available now that one computation may plan to use.
 MEMORY_FRACTION = 0.8
@@ -27,16 +28,9 @@ MAX_WORKERS_PER_CORE = 16
 
 
 def check_rho(rho: Any) -> float:
-    """Validate a vacancy density: a number strictly between 0 and 1."""
-    try:
-        value = float(rho)
-    except (TypeError, ValueError):
-        raise SchellingError(f"rho must be a number between 0 and 1; got {rho!r}") from None
-    if not 0.0 < value < 1.0:
-        raise SchellingError(
-            f"rho (the vacancy density) must lie strictly between 0 and 1; got rho={rho}"
-        )
-    return value
+    """Validate a vacancy density against its declaration (:data:`schelling.params.RHO`): a
+    number strictly between 0 and 1."""
+    return RHO.check(rho)
 
 
 def available_memory() -> int:

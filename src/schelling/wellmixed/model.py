@@ -23,7 +23,9 @@ import numpy as np
 
 from .. import rules as _rules
 from ..errors import SchellingError
+from ..rule_options import RULE_OPTIONS
 from ..validation import check_meanfield, check_wellmixed
+from . import params as _declared
 
 if TYPE_CHECKING:
     from .jamming import JammingPoint
@@ -88,11 +90,7 @@ class WellMixed:
     phi: float = _rules.DEFAULT_PHI
 
     def __post_init__(self) -> None:
-        if isinstance(self.K, bool) or not isinstance(self.K, int | np.integer):
-            raise SchellingError(f"K must be an integer; got K={self.K!r}")
-        if self.K < 2:
-            raise SchellingError(f"K (residences per patch) must be at least 2; got K={self.K}")
-        object.__setattr__(self, "K", int(self.K))
+        object.__setattr__(self, "K", _declared.PARAMS["K"].check(self.K, strict=True))
         check_wellmixed(self.K)
         if self.rule is None:
             self._threshold_from_T()
@@ -113,8 +111,7 @@ class WellMixed:
         if value is None:
             raise SchellingError("give T (the tolerance threshold, e.g. WellMixed(K=9, T=3)) or "
                                  "a move rule (WellMixed(K=9, rule=rules.threshold(3)))")
-        if isinstance(value, bool) or not isinstance(value, int | np.integer):
-            raise SchellingError(f"T must be an integer; got T={value!r}")
+        value = RULE_OPTIONS["T"].coerce(value, strict=True)  # the declared type; its range:
         if not 1 <= value <= self.K - 1:
             raise SchellingError(
                 f"T must be between 1 and K-1 = {self.K - 1}; got T={value} for K={self.K}"

@@ -12,7 +12,11 @@ This module imports nothing heavy: a command line is built from it without numpy
 
 from __future__ import annotations
 
+from typing import Any
+
+from ..errors import SchellingError
 from ..params import REQUIRED, RHO, RUN, Parameter, Parameters
+from ..validation import check_wellmixed_simulation
 
 #: The engines of :func:`schelling.wellmixed.stochastic.simulate` (``auto`` first: the default).
 ENGINES: tuple[str, ...] = ("auto", "rejection-free", "pairs", "micro")
@@ -59,3 +63,36 @@ PARAMS = Parameters(
               too_large=f"tol must be at most {MAX_TOL:g} (the scan that brackets rho_c "
                         f"already steps by 0.025); got tol={{value:g}}"),
 )
+
+
+def check_simulation(K: int, *, N: Any, t_max: Any, engine: Any, jam_threshold: Any,
+                     replicates: Any, replicate_ids: Any, record_every: Any = None,
+                     t_eval: Any = None) -> dict[str, Any]:
+    """The arguments of :func:`schelling.wellmixed.stochastic.simulate` checked against
+    :data:`PARAMS` and against each other; returns ``N``, ``t_max``, ``jam_threshold`` and the
+    replicate numbers ``ids`` in their canonical types.
+
+    ``N K`` must stay below 2**32 (the engines number residences in 32 bits); the memory and
+    the steps the run would take are refused up front
+    (:func:`schelling.validation.check_wellmixed_simulation`)."""
+    N = PARAMS["N"].check(N, strict=True)
+    if N * K > 2**32 - 1:
+        raise SchellingError(f"N*K must stay below 2**32 = {2**32}; got N={N}, K={K}: "
+                             f"use N <= {(2**32 - 1) // K}")
+    t_max = PARAMS["t_max"].check(t_max)
+    PARAMS["engine"].check(engine)
+    jam_threshold = PARAMS["jam_threshold"].check(jam_threshold)
+    check_wellmixed_simulation(N, K, replicates, t_max, record_every, t_eval, replicate_ids,
+                               engine)
+    if replicate_ids is not None:
+        one = PARAMS["first_replicate"].replace(name="replicate id", help="")
+        ids = [one.check(i, strict=True) for i in replicate_ids]
+        if not ids or len(set(ids)) != len(ids):
+            raise SchellingError("replicate_ids must be a non-empty list of distinct integers")
+        if replicates is not None and replicates != len(ids):
+            raise SchellingError(f"replicates={replicates} but {len(ids)} replicate_ids given: "
+                                 "give one or the other")
+    else:
+        ids = list(range(PARAMS["replicates"].check(1 if replicates is None else replicates,
+                                                    strict=True)))
+    return {"N": N, "t_max": t_max, "jam_threshold": jam_threshold, "ids": ids}

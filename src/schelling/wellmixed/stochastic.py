@@ -61,10 +61,12 @@ from ..errors import SchellingError
 from ..progress import bar
 from ..results import InterfaceEnsemble, provenance
 from ..seeds import SeedLike, replicate_rng, resolve_seed
-from ..validation import check_rho, check_wellmixed_simulation
+from ..validation import check_rho
 from . import _kernels
+from . import params as _declared
 from .model import WellMixed
 from .observables import interface_density, patch_interface_weights
+from .params import check_simulation
 
 __all__ = [
     "AUTO_SWITCH_RATIO",
@@ -81,10 +83,10 @@ __all__ = [
 ]
 
 Engine = Literal["auto", "rejection-free", "pairs", "micro"]
-ENGINES: tuple[str, ...] = ("auto", "rejection-free", "pairs", "micro")
-
-#: default threshold on x below which a replicate counts as unjammed
-DEFAULT_JAM_THRESHOLD = 0.25
+#: The engines, and the default threshold on x below which a replicate counts as unjammed
+#: (declared once, with the other parameters, in schelling.wellmixed.params).
+ENGINES = _declared.ENGINES
+DEFAULT_JAM_THRESHOLD = _declared.JAM_THRESHOLD
 #: default number of record intervals when neither record_every nor t_eval is given
 DEFAULT_RECORDS = 200
 
@@ -190,14 +192,6 @@ class WellMixedEnsemble(InterfaceEnsemble):
 # ---------------------------------------------------------------------------------
 # validation and set-up
 # ---------------------------------------------------------------------------------
-def _check_int(name: str, value: Any, minimum: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int | np.integer):
-        raise SchellingError(f"{name} must be an integer; got {name}={value!r}")
-    if value < minimum:
-        raise SchellingError(f"{name} must be at least {minimum}; got {name}={value}")
-    return int(value)
-
-
 def agents_per_type(N: int, K: int, rho: float) -> int:
     """Agents of each type in a random city: ``round((1 - rho)/2 * N K)`` (docs/conventions.md).
 
@@ -842,36 +836,10 @@ def simulate(
         raise SchellingError(f"model must be a WellMixed(K, T) or WellMixed(K, rule=...); got "
                              f"{model!r}")
     K = model.K
-    N = _check_int("N", N, 1)
-    if N * K > 2**32 - 1:
-        raise SchellingError(f"N*K must stay below 2**32 = {2**32}; got N={N}, K={K}: "
-                             f"use N <= {(2**32 - 1) // K}")
-    try:
-        t_max = float(t_max)
-    except (TypeError, ValueError):
-        raise SchellingError(f"t_max must be a positive number; got {t_max!r}") from None
-    if not (t_max > 0 and math.isfinite(t_max)):
-        raise SchellingError(f"t_max must be a positive, finite time; got t_max={t_max}")
-    if engine not in ENGINES:
-        raise SchellingError(f"engine must be one of {', '.join(ENGINES)}; got {engine!r}")
-    try:
-        jam_threshold = float(jam_threshold)
-    except (TypeError, ValueError):
-        raise SchellingError(f"jam_threshold must be a number; got {jam_threshold!r}") from None
-    if not 0.0 < jam_threshold <= 1.0:
-        raise SchellingError(f"jam_threshold must lie in (0, 1] (x lies in [0, 1]); got "
-                             f"{jam_threshold}")
-    check_wellmixed_simulation(N, K, replicates, t_max, record_every, t_eval, replicate_ids,
-                               engine)
-    if replicate_ids is not None:
-        ids = [_check_int("replicate id", i, 0) for i in replicate_ids]
-        if not ids or len(set(ids)) != len(ids):
-            raise SchellingError("replicate_ids must be a non-empty list of distinct integers")
-        if replicates is not None and replicates != len(ids):
-            raise SchellingError(f"replicates={replicates} but {len(ids)} replicate_ids given: "
-                                 "give one or the other")
-    else:
-        ids = list(range(_check_int("replicates", 1 if replicates is None else replicates, 1)))
+    checked = check_simulation(K, N=N, t_max=t_max, engine=engine, jam_threshold=jam_threshold,
+                               replicates=replicates, replicate_ids=replicate_ids,
+                               record_every=record_every, t_eval=t_eval)
+    N, t_max, jam_threshold, ids = (checked[k] for k in ("N", "t_max", "jam_threshold", "ids"))
 
     counts0, n_A, n_B, rho = _city_numbers(model, N, rho, initial)
     rho_eff = 1.0 - (n_A + n_B) / (N * K)
