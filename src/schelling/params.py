@@ -212,6 +212,10 @@ class Parameter:
             if base is int and isinstance(number, float):
                 if not (math.isfinite(number) and number.is_integer()):
                     raise argparse.ArgumentTypeError(f"must be a whole number; got {text}")
+                if abs(number) > 2**53:  # beyond it a float does not hold every integer
+                    raise argparse.ArgumentTypeError(
+                        f"written as a float, a whole number must be at most 2**53 in size "
+                        f"(write the digits); got {text}")
                 number = int(number)
             try:
                 return self.check(number)
@@ -229,7 +233,8 @@ class Parameter:
         command that needs a value the model leaves optional)."""
         value = self.default if default is dataclasses.MISSING else default
         needed = (value is REQUIRED) if required is None else required
-        kwargs: dict[str, Any] = {"dest": self.name, "help": help or self.help_text()}
+        shown = self if value is self.default else self.replace(default=value)
+        kwargs: dict[str, Any] = {"dest": self.name, "help": help or shown.help_text()}
         if self.type is bool:
             return parser.add_argument(self.option, action=argparse.BooleanOptionalAction,
                                        default=None if value is REQUIRED else value, **kwargs)

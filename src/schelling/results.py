@@ -14,12 +14,14 @@ import os
 import tempfile
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import xarray as xr
 
 from .errors import SchellingError
+
+if TYPE_CHECKING:  # xarray is imported where a Dataset is made or read, not to import this
+    import xarray as xr
 
 
 def _jsonable(value: Any) -> Any:
@@ -68,6 +70,7 @@ def provenance(
 def read_provenance(ds: xr.Dataset) -> dict[str, Any]:
     """Decode the provenance written by :func:`provenance` back into Python values.
 
+    >>> import xarray as xr
     >>> attrs = provenance(model="wellmixed.meanfield", parameters={"K": 9, "T": 3}, seed=1)
     >>> prov = read_provenance(xr.Dataset(attrs=attrs))
     >>> prov["model"], prov["parameters"], prov["seed"]
@@ -106,6 +109,8 @@ def load(path: str | os.PathLike[str]) -> xr.Dataset:
     path = Path(path)
     if not path.exists():
         raise SchellingError(f"no such file: {str(path)!r}")
+    import xarray as xr
+
     with xr.open_dataset(path, engine="netcdf4") as ds:
         return ds.load()
 
@@ -174,5 +179,7 @@ class InterfaceEnsemble(Ensemble):
         """Standard error of the ensemble mean of x(t) (NaN for one replicate)."""
         n = self.n_replicates
         if n < 2:
+            import xarray as xr
+
             return xr.full_like(self.x_mean, np.nan)
         return self.x.std("replicate", ddof=1) / math.sqrt(n)

@@ -10,9 +10,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-import numpy as np
-
 from ..errors import SchellingError
+from ..params import Parameters
 
 
 class _ArgumentParser(argparse.ArgumentParser):
@@ -86,10 +85,8 @@ def to_jsonable(value: Any) -> Any:
         return {str(k): to_jsonable(v) for k, v in value.items()}
     if isinstance(value, list | tuple):
         return [to_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return to_jsonable(value.tolist())
-    if isinstance(value, np.generic):
-        value = value.item()
+    if type(value).__module__ == "numpy" and hasattr(value, "tolist"):  # arrays and scalars
+        return to_jsonable(value.tolist())  # (numpy is not imported to build the parser)
     if isinstance(value, float) and not math.isfinite(value):
         return None
     return value
@@ -110,6 +107,15 @@ def run_command(args: argparse.Namespace) -> int:
     else:
         sys.stdout.write(summary.rstrip("\n") + "\n")
     return 0
+
+
+def add_declared(parser: Any, params: Parameters, *names: str, title: str | None = None,
+                 **overrides: dict[str, Any]) -> None:
+    """Add the options of the named declared parameters (:mod:`schelling.params`) to a
+    command's parser, in an argument group ``title`` if given; ``overrides[name]`` changes
+    one option's default, requiredness or help for this command only."""
+    target = parser.add_argument_group(title) if title else parser
+    params.add_arguments(target, *names, **overrides)
 
 
 def positive_float(text: str) -> float:

@@ -6,11 +6,10 @@ import argparse
 import math
 from typing import Any
 
-import numpy as np
-
 from ..errors import SchellingError
+from ..lattice import params as _declared
 from ..validation import check_at_most
-from ._common import Parsers, positive_float, positive_int, seed_arg
+from ._common import Parsers, positive_int
 from ._rules import add_rule_arguments, rule_options
 
 
@@ -90,6 +89,8 @@ def _animate(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
         raise SchellingError(f"--frames must be at least 2; got {args.frames}")
     check_at_most("--fps", args.fps, 100, "a viewer shows no more")
     check_at_most("--frames", args.frames, 10_000)
+    import numpy as np
+
     times = np.linspace(0.0, args.t_max, args.frames)
     if lat.scheme == "sweep":
         times = np.unique(np.round(times))
@@ -109,31 +110,9 @@ def _animate(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
 
 
 def _add_model_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--L", type=positive_int, required=True, help="lattice side (L x L sites)")
-    p.add_argument("--rho", type=float, required=True,
-                   help="vacancy density; each type gets round((1-rho)/2 L^2) agents")
-    p.add_argument("--rule", choices=["twin", "gauvin", "classic"], default="twin",
-                   help="preset: twin (default: Model A's twin, K=9 block), gauvin (Gauvin et "
-                   "al. 2009) or classic (NetLogo / Mesa)")
-    p.add_argument("--T", type=float, default=None,
-                   help="twin: integer threshold (default 3); gauvin: tolerated unlike share "
-                   "in [0, 1] (default 0.5)")
-    p.add_argument("--wanted-share", dest="wanted_share", type=float, default=None,
-                   help="classic: wanted share of like neighbours (default 0.3)")
-    p.add_argument("--wanted-count", dest="wanted_count", type=int, default=None,
-                   help="classic: wanted number of like neighbours instead of a share")
-    p.add_argument("--boundary", choices=["periodic", "free"], default="periodic",
-                   help="periodic (default) or free edges")
-    p.add_argument("--neighbourhood", choices=["moore", "von_neumann"], default="moore",
-                   help="moore (default) or von_neumann")
-    p.add_argument("--radius", type=positive_int, default=1, help="neighbourhood radius (1)")
-    p.add_argument("--schedule", choices=["pairs", "sweep"], default=None,
-                   help="pairs: two random sites a step (default); sweep: every agent once a "
-                   "unit of time (the classic preset's default)")
-    p.add_argument("--t-max", dest="t_max", type=positive_float, required=True,
-                   help="length of the run: units of L*L attempts (classic: sweeps)")
-    p.add_argument("--seed", type=seed_arg, default=None,
-                   help="random seed (default: fresh, and reported)")
+    _declared.PARAMS.add_arguments(p, "L", "rho", "rule", "T", "wanted_share", "wanted_count",
+                                   "boundary", "neighbourhood", "radius", "schedule", "t_max",
+                                   "seed")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                    help="progress bar on stderr (default: only on a terminal)")
     add_rule_arguments(p, own_T=True)
@@ -145,17 +124,10 @@ def register(parsers: Parsers) -> None:
         "simulate the lattice model (twin of Model A, Gauvin et al., or classic Schelling)",
         _simulate, group="simulate")
     _add_model_arguments(p)
-    p.add_argument("--replicates", type=positive_int, default=1,
-                   help="number of replicates (default 1)")
-    p.add_argument("--first-replicate", dest="first_replicate", type=int, default=0,
-                   help="index of the first replicate, to rerun replicate i alone (default 0)")
-    p.add_argument("--record-every", dest="record_every", type=positive_float, default=None,
-                   help="time between records (default t_max/100, or 1 for t_max < 100)")
+    _declared.PARAMS.add_arguments(p, "replicates", "first_replicate", "record_every")
     p.add_argument("--snapshots", type=_times, default=None,
                    help="times at which to keep the whole city, e.g. 0,10,100")
-    p.add_argument("--s-every", dest="s_every", type=positive_float, default=None,
-                   help="time between records of the segregation coefficient s (a multiple of "
-                   "--record-every; default: every record, or every k-th on large cities)")
+    _declared.PARAMS.add_arguments(p, "s_every")
     p.add_argument("--out", default=None, help="write the ensemble to this netCDF file (.nc)")
 
     a = parsers.command("lattice", "animate one run of the lattice model (GIF or MP4)",

@@ -5,31 +5,30 @@ from __future__ import annotations
 import argparse
 import math
 
-import numpy as np
-
-from .. import rules
 from ..errors import SchellingError
+from ..rule_options import DEFAULT_PHI, DEFAULT_T
 from ..validation import check_at_most, check_meanfield
+from ..wellmixed import params as _declared
 from ._common import Parsers, positive_float, positive_int, workers_arg
 from ._rules import add_rule_arguments, is_paper_model, phi_from_args, rule_from_args
 
 PAPER_RHO_C = 0.079615
-#: Widest bisection bracket asked for (the scan that brackets rho_c steps by 0.025).
-MAX_TOL = 0.01
+#: Widest bisection bracket asked for (declared with tol).
+MAX_TOL = _declared.MAX_TOL
 #: Most values of rho - rho_c in one relaxation run.
 MAX_POINTS = 1000
 
 
 def _check_tol(tol: float) -> None:
-    check_at_most("--tol", tol, MAX_TOL, "the scan that brackets rho_c already steps by 0.025")
+    _declared.PARAMS["tol"].check(tol)
 
 
 def wellmixed_model(args: argparse.Namespace):
     """Model A from ``--K`` and the rule options: ``WellMixed(K, T)`` for the paper's rule."""
-    from ..wellmixed import WellMixed
+    from ..wellmixed.model import WellMixed
 
     if is_paper_model(args):
-        return WellMixed(K=args.K, T=rules.DEFAULT_T if args.T is None else args.T)
+        return WellMixed(K=args.K, T=DEFAULT_T if args.T is None else args.T)
     return WellMixed(K=args.K, rule=rule_from_args(args), phi=phi_from_args(args))
 
 
@@ -37,7 +36,7 @@ _model = wellmixed_model
 
 
 def _add_model(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--K", type=int, default=9, help="residences per patch (default 9)")
+    _declared.PARAMS.add_arguments(p, "K")
     add_rule_arguments(p)
 
 
@@ -46,11 +45,7 @@ def _rule_payload(model) -> dict:
 
 
 def _add_integrator(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--method", choices=["adaptive", "euler"], default="adaptive",
-                   help="adaptive Dormand-Prince (default, converged) or forward Euler "
-                        "(the paper's scheme)")
-    p.add_argument("--dt", type=positive_float, default=0.01,
-                   help="Euler step (default 0.01)")
+    _declared.PARAMS.add_arguments(p, "method", "dt")
 
 
 def _meanfield(args: argparse.Namespace):
@@ -109,7 +104,7 @@ def _jamming(args: argparse.Namespace):
     if jp.eigenvalue is not None:
         lines.append(f"  eigenvalue estimate   {jp.eigenvalue.rho_c:.10f} +- "
                      f"{jp.eigenvalue.stderr:.1e}  (slowest eigenvalue^2 -> 0)")
-    if (model.K, model.T, model.phi) == (9, 3, rules.DEFAULT_PHI):
+    if (model.K, model.T, model.phi) == (9, 3, DEFAULT_PHI):
         lines.append(f"  paper (Euler)         {PAPER_RHO_C}")
     lines.append(f"  integrations          {jp.integrations}")
     return "\n".join(lines), payload
@@ -136,6 +131,8 @@ def _relaxation(args: argparse.Namespace):
     check_at_most("--points", args.points, MAX_POINTS)
     _check_tol(args.tol)
     model = _model(args)
+    import numpy as np
+
     deltas = np.geomspace(args.delta_min, args.delta_max, args.points)
     fit = relaxation_times(model, deltas, method=args.method, dt=args.dt, tol=args.tol)
     limit = _limit(fit, args.tol)
@@ -172,7 +169,7 @@ def _phase_diagram(args: argparse.Namespace):
     payload = {"K_max": args.K_max, "tol": args.tol, "method": args.method,
                "rule_options": options, "phi": phi, "store": args.store, "points": pdg.points}
     variant = ", ".join([*(f"{k}={v}" for k, v in options.items()),
-                         *([f"phi={phi:g}"] if phi != rules.DEFAULT_PHI else [])])
+                         *([f"phi={phi:g}"] if phi != DEFAULT_PHI else [])])
     lines = [f"Jamming point rho_c(K, T) of Model A's mean field (tol {args.tol:g}"
              f"{'; ' + variant if variant else ''}); '-' = no transition", "   K \\ T " + "".join(
                  f"{T:>9d}" for T in range(1, args.K_max // 2 + 1))]
@@ -197,21 +194,21 @@ def _phase_diagram(args: argparse.Namespace):
 
 
 def register(parsers: Parsers) -> None:
+    declared = _declared.PARAMS
     p = parsers.command("meanfield", "integrate Model A's master equation (eq. 2) to "
                         "equilibrium or to a given time", _meanfield)
     _add_model(p)
-    p.add_argument("--rho", type=float, required=True, help="vacancy density, 0 < rho < 1")
+    declared.add_arguments(p, "rho")
     _add_integrator(p)
-    p.add_argument("--t-max", type=positive_float, default=None,
-                   help="stop at this time (default: run to equilibrium)")
-    p.add_argument("--initial", choices=["well-mixed", "segregated"], default="well-mixed")
+    declared.add_arguments(p, "t_max", "initial", t_max={
+        "required": False, "default": None,
+        "help": "stop at this time (default: run to equilibrium)"})
     p.add_argument("--out", default=None, help="save the trajectory to this netCDF file")
 
     p = parsers.command("jamming", "the jamming point rho_c of Model A's mean field", _jamming)
     _add_model(p)
     _add_integrator(p)
-    p.add_argument("--tol", type=positive_float, default=1e-9,
-                   help="width of the final bisection bracket (default 1e-9)")
+    declared.add_arguments(p, "tol")
     p.add_argument("--no-eigen", action="store_true",
                    help="skip the eigenvalue-extrapolation estimate")
 
@@ -222,14 +219,13 @@ def register(parsers: Parsers) -> None:
     p.add_argument("--delta-min", type=positive_float, default=1e-6)
     p.add_argument("--delta-max", type=positive_float, default=1e-2)
     p.add_argument("--points", type=positive_int, default=13)
-    p.add_argument("--tol", type=positive_float, default=1e-10,
-                   help="tolerance of the rho_c found first (default 1e-10)")
+    declared.add_arguments(p, "tol", tol={"default": 1e-10})
 
     p = parsers.command("phase-diagram", "rho_c over (K, T) for 3 <= K <= K-max, "
                         "1 <= T <= K/2", _phase_diagram)
     p.add_argument("--K-max", type=positive_int, default=30)
     p.add_argument("--K-min", type=positive_int, default=3)
-    p.add_argument("--tol", type=positive_float, default=1e-6)
+    declared.add_arguments(p, "tol", tol={"default": 1e-6})
     _add_integrator(p)
     add_rule_arguments(p, count_threshold=False, share=False)
     p.add_argument("--workers", type=workers_arg, default=None,

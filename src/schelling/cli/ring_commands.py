@@ -7,10 +7,9 @@ import argparse
 import time
 from typing import Any
 
-import numpy as np
-
 from ..errors import SchellingError
-from ._common import Parsers, int_like, positive_float, positive_int, seed_arg
+from ..ring import params as _declared
+from ._common import Parsers
 
 
 def _ring(args: argparse.Namespace):
@@ -19,12 +18,8 @@ def _ring(args: argparse.Namespace):
     return Ring(args.N, args.tau, args.kappa)
 
 
-def _model_args(p: argparse.ArgumentParser, N_default: int | None = 10) -> None:
-    p.add_argument("--N", type=int_like, default=N_default,
-                   help=f"patches on the ring (default {N_default})")
-    p.add_argument("--rho", type=float, required=True, help="vacancy density")
-    p.add_argument("--tau", type=float, required=True, help="threshold T/K")
-    p.add_argument("--kappa", type=float, required=True, help="smoothing width of Theta_kappa")
+def _model_args(p: argparse.ArgumentParser) -> None:
+    _declared.PARAMS.add_arguments(p, "N", "rho", "tau", "kappa")
 
 
 def _stability(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
@@ -67,6 +62,8 @@ def _fit_text(fit: float, fitted: int, runs: int = 1, hint: str = "a longer --t-
 
 
 def _meanfield(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
+    import numpy as np
+
     from ..ring.meanfield import fit_growth_rate
     from ..seeds import resolve_seed
 
@@ -106,6 +103,8 @@ def _meanfield(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
 
 
 def _simulate(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
+    import numpy as np
+
     ring = _ring(args)
     start = time.perf_counter()
     ens = ring.simulate(args.K, args.rho, args.t_max, args.replicates, args.seed, dt=args.dt,
@@ -145,31 +144,22 @@ def register(parsers: Parsers) -> None:
                         "state of Model B (linearised eq. 5)", _stability, group="ring")
     _model_args(p)
 
+    declared = _declared.PARAMS
     p = parsers.command("meanfield", "integrate Model B's reaction-diffusion equations (eq. 5)",
                         _meanfield, group="ring")
     _model_args(p)
-    p.add_argument("--t-max", type=positive_float, default=16.0, help="final time (default 16)")
-    p.add_argument("--dt", type=positive_float, default=None, help="output interval")
-    p.add_argument("--init", choices=["alternating", "random"], default="alternating",
-                   help="initial state: the paper's alternating perturbation or a random city")
-    p.add_argument("--epsilon", type=float, default=1e-3,
-                   help="amplitude of the alternating perturbation (default 1e-3)")
-    p.add_argument("--K", type=int_like, default=10**6,
-                   help="patch size of the random city (--init random; default 1e6)")
-    p.add_argument("--seed", type=seed_arg, default=None, help="seed of the random city")
+    declared.add_arguments(p, "t_max", "dt", "init", "epsilon", "K", "seed",
+                           dt={"help": "output interval"},
+                           K={"default": 10**6,
+                              "help": "patch size of the random city (--init random; default "
+                                      "1e6)"},
+                           seed={"help": "seed of the random city"})
     p.add_argument("--out", default=None, help="save the trajectory to this netCDF file")
 
     p = parsers.command("ring", "simulate Model B (ring of large patches) exactly",
                         _simulate, group="simulate")
     _model_args(p)
-    p.add_argument("--K", type=int_like, required=True, help="residences per patch")
-    p.add_argument("--t-max", type=positive_float, default=16.0, help="final time (default 16)")
-    p.add_argument("--dt", type=positive_float, default=None,
-                   help="recording interval (default t_max/160)")
-    p.add_argument("--replicates", type=positive_int, default=1)
-    p.add_argument("--first-replicate", type=int, default=0,
-                   help="index of the first replicate (rerun replicate i alone)")
-    p.add_argument("--seed", type=seed_arg, default=None)
+    declared.add_arguments(p, "K", "t_max", "dt", "replicates", "first_replicate", "seed")
     p.add_argument("--progress", action="store_true", help="show a progress bar")
     p.add_argument("--out", default=None, help="save the ensemble to this netCDF file")
 

@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import SchellingError
-from ..sweep.spec import MAX_TASKS
+from ..sweep.limits import MAX_TASKS
 from ._common import Parsers, positive_int, seed_arg, workers_arg
 
 

@@ -12,7 +12,8 @@ import argparse
 import math
 from typing import Any
 
-from ._common import Parsers, int_like, positive_float, positive_int, seed_arg
+from ..wellmixed import params as _declared
+from ._common import Parsers
 from ._rules import add_rule_arguments
 from .meanfield_commands import wellmixed_model
 
@@ -72,28 +73,17 @@ def register(parsers: Parsers) -> None:
         "survival of the jammed state in finite cities of Model A near rho_c: Kaplan-Meier "
         "S(t), P_unjam, median unjamming time, each city's own mean-field fate",
         _unjamming)
-    p.add_argument("--N", type=int_like, default=1000, help="patches per city (default 1000)")
-    p.add_argument("--K", type=int, default=9, help="residences per patch (default 9)")
+    declared = _declared.PARAMS
+    declared.add_arguments(p, "N", "K", N={"help": "patches per city (default 1000)"})
     add_rule_arguments(p)
-    p.add_argument("--rho", type=float, required=True,
-                   help="vacancy density; each type gets round((1-rho)/2 N K) agents")
-    p.add_argument("--t-max", dest="t_max", type=positive_float, required=True,
-                   help="how long each city is followed, in units of N steps")
-    p.add_argument("--replicates", type=positive_int, default=100,
-                   help="number of cities (default 100)")
-    p.add_argument("--seed", type=seed_arg, default=None,
-                   help="random seed (default: fresh, and reported)")
-    p.add_argument("--lower", type=float, default=0.25,
-                   help="a city unjams when x falls below this (default 0.25)")
-    p.add_argument("--upper", type=float, default=0.40,
-                   help="... and counts as jammed again if x climbs back above this "
-                        "(default 0.40)")
-    p.add_argument("--settled", type=float, default=0.10,
-                   help="an unjammed city is let go once x is below this (default 0.10)")
-    p.add_argument("--record-every", dest="record_every", type=positive_float, default=None,
-                   help="time between recorded values of x (default t_max/1000)")
-    p.add_argument("--predict", action=argparse.BooleanOptionalAction, default=True,
-                   help="integrate eq. (2) from each city's own start (default: yes)")
+    declared.add_arguments(
+        p, "rho", "t_max", "replicates", "seed",
+        t_max={"help": "how long each city is followed, in units of N steps"},
+        replicates={"default": 100, "help": "number of cities (default 100)"})
+    _declared.UNJAMMING.add_arguments(p, "lower", "upper", "settled")
+    declared.add_arguments(p, "record_every", record_every={
+        "help": "time between recorded values of x (default t_max/1000)"})
+    _declared.UNJAMMING.add_arguments(p, "predict")
     p.add_argument("--out", default=None, help="write the result to this netCDF file (.nc)")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                    help="progress bar on stderr (default: only on a terminal)")

@@ -12,12 +12,20 @@
 - :mod:`.collection`: the tidy table (Parquet/CSV) and the Dataset (netCDF), with provenance.
 """
 
+import importlib
 from typing import Any
 
-from .runners import SweepStatus, run, status
-from .spec import SweepSpec, load_spec, parse_toml, task_id
-from .store import SweepStore
-from .tasks import Param, TaskKind, execute, get_kind, kinds, register_kind
+#: Where each public name lives, imported on first use (PEP 562): a worker, or a command line
+#: that only states a sweep's limits, does not load what it does not use (``collect`` needs
+#: pandas and xarray).
+_LAZY: dict[str, str] = {
+    "SweepStatus": ".runners", "run": ".runners", "status": ".runners",
+    "SweepSpec": ".spec", "load_spec": ".spec", "parse_toml": ".spec", "task_id": ".spec",
+    "SweepStore": ".store",
+    "Param": ".tasks", "TaskKind": ".tasks", "execute": ".tasks", "get_kind": ".tasks",
+    "kinds": ".tasks", "register_kind": ".tasks",
+    "Collection": ".collection", "collect": ".collection", "load_table": ".collection",
+}
 
 __all__ = [
     "Collection",
@@ -41,12 +49,13 @@ __all__ = [
 
 
 def __getattr__(name: str) -> Any:
-    # collect needs pandas and xarray: imported on first use, so that workers start light
-    if name in ("Collection", "collect", "load_table"):
-        import importlib
+    where = _LAZY.get(name)
+    if where is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(where, __name__), name)
+    globals()[name] = value
+    return value
 
-        module = importlib.import_module(f"{__name__}.collection")
-        value = getattr(module, name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))

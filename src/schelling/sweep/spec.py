@@ -39,17 +39,12 @@ import numpy as np
 
 from ..errors import SchellingError
 from ..seeds import task_seed
+from .limits import MAX_AXIS_VALUES, MAX_CHECKED_POINTS, MAX_TASKS
 from .tasks import REQUIRED, TaskKind, get_kind
 
 SWEEP_KEYS = ("kind", "name", "description", "replicates", "seed", "record", "times")
 TABLES = ("sweep", "fixed", "grid")
 RECORDS = ("final", "series")
-#: Cap on the number of points whose parameters are checked one by one before a run.
-MAX_CHECKED_POINTS = 200_000
-#: Most values one range of a grid axis may expand to.
-MAX_AXIS_VALUES = 1_000_000
-#: A sweep of more tasks than this runs only when confirmed (``--yes``, ``run(yes=True)``).
-MAX_TASKS = 100_000
 
 
 def _unknown(what: str, key: str, allowed: tuple[str, ...] | list[str]) -> SchellingError:

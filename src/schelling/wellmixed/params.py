@@ -96,3 +96,21 @@ def check_simulation(K: int, *, N: Any, t_max: Any, engine: Any, jam_threshold: 
         ids = list(range(PARAMS["replicates"].check(1 if replicates is None else replicates,
                                                     strict=True)))
     return {"N": N, "t_max": t_max, "jam_threshold": jam_threshold, "ids": ids}
+
+
+#: The unjamming criterion of finite cities (:class:`schelling.wellmixed.unjamming.
+#: UnjammingCriterion`): a Schmitt trigger on x(t), its ``lower`` level the jamming threshold.
+UNJAMMING = Parameters(
+    Parameter("lower", float, JAM_THRESHOLD, minimum=0.0, maximum=1.0, open_minimum=True,
+              open_maximum=True, help="a city unjams when x falls below this"),
+    Parameter("upper", float, 0.40, minimum=0.0, maximum=1.0, open_minimum=True,
+              open_maximum=True,
+              help="... and counts as jammed again if x climbs back above this"),
+    Parameter("settled", float, 0.10, minimum=0.0, maximum=1.0, open_minimum=True,
+              open_maximum=True,
+              help="an unjammed city is let go once x is below this"),
+    Parameter("predict", bool, True,
+              help="integrate eq. (2) from each city's own start (default: yes)"),
+    Parameter("predict_limit", float, 1e6, minimum=0.0, open_minimum=True,
+              help="longest integration of a city's own eq. (2)"),
+)

@@ -51,10 +51,9 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
-import xarray as xr
 
 from .. import rules as _rules
 from ..errors import SchellingError
@@ -67,6 +66,9 @@ from . import params as _declared
 from .model import WellMixed
 from .observables import interface_density, patch_interface_weights
 from .params import check_simulation
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 __all__ = [
     "AUTO_SWITCH_RATIO",
@@ -118,6 +120,25 @@ _AUTO_GROWTH = 64  # windows double while the engine stays, up to this many base
 # ---------------------------------------------------------------------------------
 # the result
 # ---------------------------------------------------------------------------------
+@dataclass
+class _Deferred:
+    """What a Dataset of Model A's runs is made of, as numpy arrays: built into one only when
+    asked for (xarray costs the command line more than a short run)."""
+
+    data: dict[str, tuple[Any, np.ndarray]]
+    coords: dict[str, Any]
+    attrs: dict[str, Any]
+
+    def build(self) -> xr.Dataset:
+        import xarray as xr
+
+        ds = xr.Dataset(self.data, coords=self.coords, attrs=self.attrs)
+        ds["x"].attrs["long_name"] = "interface density (patch average)"
+        ds["unjamming_time"].attrs["long_name"] = (f"first time x < {self.attrs['jam_threshold']}"
+                                                   " (NaN: never)")
+        return ds
+
+
 class WellMixedEnsemble(InterfaceEnsemble):
     """Replicate runs of Model A: an xarray Dataset with dims (replicate, t, state).
 
@@ -130,7 +151,72 @@ class WellMixedEnsemble(InterfaceEnsemble):
     ``engine="auto"`` also ``pairs_time_fraction`` and ``engine_switches`` (replicate).
     The state coordinate carries ``a``, ``b``, ``v``. Attributes: the provenance,
     with ``n_A``, ``n_B``, ``rho_effective`` and ``jam_threshold``.
+
+    :func:`simulate` hands over the arrays; the Dataset (:attr:`data`) is built on first use,
+    so a summary read from :attr:`attrs`, :attr:`x_final`, :attr:`unjamming_times`,
+    :attr:`moves` and :attr:`replicate_ids` never imports xarray.
     """
+
+    def __init__(self, data: xr.Dataset | None = None, *,
+                 deferred: _Deferred | None = None) -> None:
+        if (data is None) == (deferred is None):
+            raise TypeError("give the Dataset or its parts, not both")
+        self._data = data
+        self._deferred = deferred
+
+    @property  # type: ignore[override]
+    def data(self) -> xr.Dataset:
+        if self._data is None:
+            assert self._deferred is not None
+            self._data = self._deferred.build()
+        return self._data
+
+    @data.setter
+    def data(self, value: xr.Dataset) -> None:
+        self._data, self._deferred = value, None
+
+    def _array(self, name: str) -> np.ndarray:
+        if self._data is None and self._deferred is not None:
+            held = self._deferred.data.get(name) or self._deferred.coords.get(name)
+            return np.asarray(held[1] if isinstance(held, tuple) else held)
+        return self.data[name].values
+
+    @property
+    def attrs(self) -> dict[str, Any]:
+        """The provenance attributes (those of the Dataset)."""
+        return self._deferred.attrs if self._data is None and self._deferred else \
+            dict(self.data.attrs)
+
+    @property
+    def seed(self) -> int:
+        return int(self.attrs["seed"])
+
+    @property
+    def n_replicates(self) -> int:
+        return len(self.replicate_ids)
+
+    @property
+    def replicate_ids(self) -> list[int]:
+        return self._array("replicate").tolist()
+
+    @property
+    def t(self) -> np.ndarray:
+        return self._array("t")
+
+    @property
+    def x_final(self) -> np.ndarray:
+        """x at the last recorded time, per replicate."""
+        return self._array("x")[:, -1]
+
+    @property
+    def unjamming_times(self) -> np.ndarray:
+        """:attr:`unjamming_time` as a numpy array."""
+        return self._array("unjamming_time")
+
+    @property
+    def moves(self) -> np.ndarray:
+        """Per replicate, the moves that changed the counts."""
+        return self._array("moves")
 
     @property
     def unjamming_time(self) -> xr.DataArray:
@@ -139,16 +225,22 @@ class WellMixedEnsemble(InterfaceEnsemble):
 
     @property
     def jam_threshold(self) -> float:
-        return float(self.data.attrs["jam_threshold"])
+        return float(self.attrs["jam_threshold"])
+
+    @property
+    def jammed_fractions(self) -> np.ndarray:
+        """:attr:`jammed_fraction` as a numpy array over :attr:`t`."""
+        tu = self.unjamming_times[:, None]
+        still = ~(tu <= self.t[None, :])  # NaN compares False: never unjammed
+        return still.mean(axis=0)
 
     @property
     def jammed_fraction(self) -> xr.DataArray:
         """At each t, the fraction of replicates whose x has not yet fallen below the
         threshold (unjamming time > t, or never)."""
-        tu = self.unjamming_time.values[:, None]
-        t = self.t[None, :]
-        still = ~(tu <= t)  # NaN compares False: never unjammed
-        return xr.DataArray(still.mean(axis=0), coords={"t": self.data["t"]}, dims=("t",),
+        import xarray as xr
+
+        return xr.DataArray(self.jammed_fractions, coords={"t": self.data["t"]}, dims=("t",),
                             name="jammed_fraction")
 
     @property
@@ -162,15 +254,15 @@ class WellMixedEnsemble(InterfaceEnsemble):
 
     @property
     def n_A(self) -> int:
-        return int(self.data.attrs["n_A"])
+        return int(self.attrs["n_A"])
 
     @property
     def n_B(self) -> int:
-        return int(self.data.attrs["n_B"])
+        return int(self.attrs["n_B"])
 
     @property
     def rho_effective(self) -> float:
-        return float(self.data.attrs["rho_effective"])
+        return float(self.attrs["rho_effective"])
 
     def first_time_below(self, threshold: float) -> xr.DataArray:
         """Per replicate, the first *recorded* time with x < threshold (NaN if none).
@@ -180,11 +272,15 @@ class WellMixedEnsemble(InterfaceEnsemble):
         below = (self.x < threshold).values
         hit = below.any(axis=1)
         first = np.where(hit, self.t[np.argmax(below, axis=1)], np.nan)
+        import xarray as xr
+
         return xr.DataArray(first, coords={"replicate": self.data["replicate"]},
                             dims=("replicate",), name="first_time_below")
 
     def summary(self) -> xr.Dataset:
         """x_mean, x_sem and jammed_fraction over t, in one Dataset."""
+        import xarray as xr
+
         return xr.Dataset({"x_mean": self.x_mean, "x_sem": self.x_sem,
                            "jammed_fraction": self.jammed_fraction}, attrs=self.data.attrs)
 
@@ -915,7 +1011,4 @@ def simulate(
                        initial_counts=None if counts0 is None else counts0.tolist(),
                        time_unit="N steps; the state at t is the state after floor(t N) steps",
                        **auto, **model.rule_provenance)
-    ds = xr.Dataset(data, coords=coords, attrs=attrs)
-    ds["x"].attrs["long_name"] = "interface density (patch average)"
-    ds["unjamming_time"].attrs["long_name"] = f"first time x < {jam_threshold} (NaN: never)"
-    return WellMixedEnsemble(ds)
+    return WellMixedEnsemble(deferred=_Deferred(data, coords, attrs))

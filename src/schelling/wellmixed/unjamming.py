@@ -43,6 +43,7 @@ from ..seeds import SeedLike, resolve_seed
 from ..validation import check_rho
 from .model import WellMixed
 from .observables import patch_interface_weights
+from .params import JAM_THRESHOLD
 
 __all__ = [
     "DEFAULT_CRITERION",
@@ -97,7 +98,7 @@ class UnjammingCriterion:
     237 (N = 100) to 274 (N = 1e5) time units from ``upper`` to ``lower``.
     """
 
-    lower: float = 0.25
+    lower: float = JAM_THRESHOLD
     upper: float = 0.40
     settled: float = 0.10
 
