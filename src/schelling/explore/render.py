@@ -11,12 +11,13 @@ import math
 
 import numpy as np
 
+from .. import colours as _colours
 from .schema import COLOUR_A, COLOUR_B, THEORY, UNHAPPY_A, UNHAPPY_B, VACANT
 
 #: codes of the index images: vacant, A, B, unhappy A, unhappy B, the gap between patches
-PALETTE = (VACANT, COLOUR_A, COLOUR_B, UNHAPPY_A, UNHAPPY_B, "#d5d8dc")
+PALETTE = (VACANT, COLOUR_A, COLOUR_B, UNHAPPY_A, UNHAPPY_B, _colours.GAP)
 GAP = 5
-RING_VACANT = "#eeeeee"
+RING_VACANT = _colours.RING_VACANT
 
 
 def _rgb(colour: str) -> tuple[int, int, int]:

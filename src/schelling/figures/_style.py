@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from .. import colours as _colours
+
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
@@ -11,8 +13,8 @@ THEORY = "black"
 SIMULATION = "black"
 LATTICE = "0.6"
 RUNS = "0.6"
-A_COLOUR = "#b2182b"  # dark red, as in the paper's Fig. 4
-B_COLOUR = "#92c5de"  # light blue
+A_COLOUR = _colours.A  # dark red, as in the paper's Fig. 4 (schelling.colours)
+B_COLOUR = _colours.B  # light blue
 SINGLE = (4.2, 3.2)  # inches: one column of the paper
 
 

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .. import colours as _colours
 from ..errors import SchellingError
 
 if TYPE_CHECKING:
@@ -16,8 +17,9 @@ if TYPE_CHECKING:
 
     from .stochastic import LatticeEnsemble
 
-#: vacant, A, B: white and the paper's Fig. 4 colours (A darker red, B lighter blue).
-COLOURS = ("#ffffff", "#c0392b", "#5dade2")
+#: vacant, A, B: white and the paper's Fig. 4 colours (A darker red, B lighter blue), as
+#: defined in schelling.colours.
+COLOURS = (_colours.VACANT, _colours.A, _colours.B)
 
 
 def _cmap() -> Any:

@@ -34,6 +34,7 @@ PARAMS = Parameters(
     Parameter("epsilon", float, 1e-3, minimum=0.0, open_minimum=True, equation="eq. (6)",
               label="epsilon (alternating amplitude)",
               help="amplitude of the alternating perturbation"),
+    Parameter("method", str, "DOP853", help="scipy's integrator of eq. (5) (solve_ivp)"),
     Parameter("init", str, INITS[0], choices=INITS,
               help="initial state: the paper's alternating perturbation or a random city"),
     *RUN,

@@ -7,6 +7,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .. import colours as _colours
+
 if TYPE_CHECKING:
     import xarray as xr
     from matplotlib.axes import Axes
@@ -75,8 +77,9 @@ def plot_snapshot(alpha: Any, beta: Any, ax: Axes | None = None) -> Axes:
     alpha = np.asarray(alpha, dtype=float)
     beta = np.asarray(beta, dtype=float)
     i = np.arange(len(alpha))
-    ax.bar(i, alpha, width=1.0, color="#b2182b", edgecolor="k", lw=0.3, label="A")
-    ax.bar(i, beta, bottom=alpha, width=1.0, color="#92c5de", edgecolor="k", lw=0.3, label="B")
+    ax.bar(i, alpha, width=1.0, color=_colours.A, edgecolor="k", lw=0.3, label="A")
+    ax.bar(i, beta, bottom=alpha, width=1.0, color=_colours.B, edgecolor="k", lw=0.3,
+           label="B")
     ax.bar(i, 1 - alpha - beta, bottom=alpha + beta, width=1.0, color="white", edgecolor="k",
            lw=0.3, label="vacant")
     ax.set_xlim(-0.5, len(alpha) - 0.5)

@@ -39,7 +39,16 @@ from typing import Any
 
 import numpy as np
 
-from .tasks import Number, Param, register_kind
+from .. import rule_options as _rule_options
+from ..lattice import params as _lattice_params
+from ..params import REQUIRED, RHO, Parameters
+from ..ring import params as _ring_params
+from ..wellmixed import params as _wellmixed_params
+from .tasks import Param, register_kind
+
+# Each kind's parameters are its model's declarations (read when needed: a changed declaration
+# shows at once), with the defaults a sweep has always had where they differ from the
+# command line's (a sweep names N, and simulates with the rejection-free engine).
 
 
 def _grid_up_to(times: list[float] | None, t_max: float | None) -> np.ndarray | None:
@@ -59,19 +68,54 @@ def _final(x: Any) -> float:
 
 # ---- Model A: mean field ----------------------------------------------------------------
 
-#: The move-rule keys of Model A's kinds (schelling.rules.from_options), and phi.
-_RULE_PARAMS = {
-    "T": Param(int, None, "tolerance threshold of both types (default 3)"),
-    "T_A": Param(int, None, "the A agents' threshold"),
-    "T_B": Param(int, None, "the B agents' threshold"),
-    "share": Param(float, None, "tolerated unlike share (instead of a count threshold)"),
-    "share_B": Param(float, None, "the B agents' tolerated share"),
-    "strict": Param(bool, None, "unlike < T (true) or <= T (false)"),
-    "temperature": Param(float, None, "logit moves at this temperature"),
-    "compare": Param(str, None, "logit moves: 'tolerance' (default) or 'origin'"),
-    "push": Param(bool, False, "only unhappy agents leave"),
-    "phi": Param(float, 0.5, "fraction of agents that are A"),
-}
+def _wellmixed_meanfield_params() -> Any:
+    """K, the rule options (schelling.rules.from_options) and phi, rho, t_max (None: to
+    equilibrium), the integrator and the initial state."""
+    P = _wellmixed_params.PARAMS
+    return (P.select("K") + _rule_options.RULE_OPTIONS + P.select("rho")
+            + [P["t_max"].replace(default=None, help="None: to equilibrium")]
+            + P.select("method", "dt", "initial"))
+
+
+def _wellmixed_simulate_params() -> Any:
+    P = _wellmixed_params.PARAMS
+    return (P.select("K") + _rule_options.RULE_OPTIONS
+            + [P["N"].replace(default=REQUIRED)] + P.select("rho", "t_max")
+            + [P["engine"].replace(default="rejection-free")]
+            + P.select("record_every", "jam_threshold"))
+
+
+def _wellmixed_unjamming_params() -> Any:
+    P = _wellmixed_params.PARAMS
+    T = _rule_options.RULE_OPTIONS["T"].replace(default=_rule_options.DEFAULT_T)
+    U = _wellmixed_params.UNJAMMING
+    return Parameters(P["K"], T, P["N"].replace(default=REQUIRED), P["rho"], P["t_max"],
+                      *U.select("lower", "upper", "settled"), P["record_every"],
+                      *U.select("predict", "predict_limit"))
+
+
+def _lattice_simulate_params() -> Any:
+    P, R = _lattice_params.PARAMS, _rule_options.RULE_OPTIONS
+    return (P.select("L", "T", "rule", "boundary", "neighbourhood", "radius", "wanted_share",
+                     "wanted_count", "rho", "t_max", "record_every", "s_every", "schedule")
+            + R.select("T_A", "T_B", "share", "temperature", "push")
+            + [R["phi"].replace(default=None)])
+
+
+def _lattice_regime_params() -> Any:
+    declared = _lattice_params.PARAMS.select(
+        "L", "T", "rule", "boundary", "neighbourhood", "radius", "rho", "t_max", "record_every")
+    return Parameters(*declared.replace("rule", default="gauvin"),
+                      Param(float, 0.25).replace(name="window"),
+                      Param(float, 0.25).replace(name="x_segregated"))
+
+
+def _ring_params_of(*names: str, required: tuple[str, ...] = ()) -> Any:
+    """Model B's named declarations, those in ``required`` made required."""
+    chosen = _ring_params.PARAMS.select(*names)
+    for name in required:
+        chosen = chosen.replace(name, default=REQUIRED)
+    return chosen
 
 
 def _wellmixed_model(p: dict[str, Any]) -> Any:
@@ -85,10 +129,7 @@ def _wellmixed_model(p: dict[str, Any]) -> Any:
 
 
 def _wellmixed_check(p: dict[str, Any]) -> None:
-    from ..validation import check_rho
-
-    _wellmixed_model(p)
-    check_rho(p["rho"])
+    _wellmixed_model(p)  # what only the model knows (T against K, the rule's options together)
 
 
 def wellmixed_meanfield(params: dict[str, Any], seed: int | None, *,
@@ -117,10 +158,7 @@ def wellmixed_meanfield(params: dict[str, Any], seed: int | None, *,
 
 register_kind(
     "wellmixed.meanfield", wellmixed_meanfield, stochastic=False, takes_times=True,
-    params={"K": Param(int, 9), **_RULE_PARAMS, "rho": Param(float),
-            "t_max": Param(float, None, "None: to equilibrium"),
-            "method": Param(str, "adaptive"), "dt": Param(float, 0.01),
-            "initial": Param(str, "well-mixed")},
+    params=_wellmixed_meanfield_params,
     check=_wellmixed_check,
     description="Model A mean field, eq. (2): x_inf, outcome, t_settle, R; series x(t)",
 )
@@ -151,22 +189,10 @@ def wellmixed_simulate(params: dict[str, Any], seed: int | None, *,
     return {"scalars": scalars, "series": {"t": ds["t"].values, "x": x}}
 
 
-def _wellmixed_sim_check(p: dict[str, Any]) -> None:
-    from ..errors import SchellingError
-
-    _wellmixed_check(p)
-    if p["N"] < 1:
-        raise SchellingError(f"N (the number of patches) must be positive; got N={p['N']}")
-    if not p["t_max"] > 0:
-        raise SchellingError(f"t_max must be positive; got t_max={p['t_max']}")
-
-
 register_kind(
     "wellmixed.simulate", wellmixed_simulate, stochastic=True, takes_times=True,
-    params={"K": Param(int, 9), **_RULE_PARAMS, "N": Param(int), "rho": Param(float),
-            "t_max": Param(float), "engine": Param(str, "rejection-free"),
-            "record_every": Param(float, None), "jam_threshold": Param(float, 0.25)},
-    check=_wellmixed_sim_check,
+    params=_wellmixed_simulate_params,
+    check=_wellmixed_check,
     description="Model A simulation (one replicate per task): x_final, unjamming_time; "
                 "series x(t)",
 )
@@ -199,10 +225,7 @@ def _wellmixed_unjamming_check(p: dict[str, Any]) -> None:
 
 register_kind(
     "wellmixed.unjamming", wellmixed_unjamming, stochastic=True,
-    params={"K": Param(int, 9), "T": Param(int, 3), "N": Param(int), "rho": Param(float),
-            "t_max": Param(float), "lower": Param(float, 0.25), "upper": Param(float, 0.40),
-            "settled": Param(float, 0.10), "record_every": Param(float, None),
-            "predict": Param(bool, True), "predict_limit": Param(float, 1e6)},
+    params=_wellmixed_unjamming_params,
     check=_wellmixed_unjamming_check,
     description="Model A, one city near rho_c (one replicate per task): status (unjammed/"
                 "absorbed/jammed), unjamming_time, absorption_time, eq. (2) verdict of its start",
@@ -226,10 +249,7 @@ def _lattice(p: dict[str, Any]) -> Any:
 
 
 def _lattice_check(p: dict[str, Any]) -> None:
-    from ..validation import check_rho
-
-    _lattice(p)
-    check_rho(p["rho"])
+    _lattice(p)  # what only the model knows (T against the preset and the neighbourhood)
 
 
 def lattice_simulate(params: dict[str, Any], seed: int | None) -> dict[str, Any]:
@@ -251,14 +271,7 @@ def lattice_simulate(params: dict[str, Any], seed: int | None) -> dict[str, Any]
 
 register_kind(
     "lattice.simulate", lattice_simulate, stochastic=True,
-    params={"L": Param(int), "T": Param(Number, None), "rule": Param(str, "twin"),
-            "boundary": Param(str, "periodic"), "neighbourhood": Param(str, "moore"),
-            "radius": Param(int, 1), "wanted_share": Param(float, None),
-            "wanted_count": Param(int, None), "rho": Param(float), "t_max": Param(float),
-            "record_every": Param(float, None), "s_every": Param(float, None),
-            "schedule": Param(str, None), "T_A": Param(int, None), "T_B": Param(int, None),
-            "share": Param(float, None), "temperature": Param(float, None),
-            "push": Param(bool, False), "phi": Param(float, None)},
+    params=_lattice_simulate_params,
     check=_lattice_check,
     description="lattice model simulation (one replicate per task): x, s, unhappy at t_max; "
                 "their series",
@@ -277,11 +290,7 @@ def lattice_regime(params: dict[str, Any], seed: int | None) -> dict[str, Any]:
 
 register_kind(
     "lattice.regime", lattice_regime, stochastic=True,
-    params={"L": Param(int), "T": Param(Number, None), "rule": Param(str, "gauvin"),
-            "boundary": Param(str, "periodic"), "neighbourhood": Param(str, "moore"),
-            "radius": Param(int, 1), "rho": Param(float), "t_max": Param(float),
-            "record_every": Param(float, None), "window": Param(float, 0.25),
-            "x_segregated": Param(float, 0.25)},
+    params=_lattice_regime_params,
     check=_lattice_check,
     description="one lattice run's regime (frozen / segregated / mixed) and its late-time "
                 "s, x, unlike pairs (schelling.lattice.phases)",
@@ -290,10 +299,8 @@ register_kind(
 
 def _graph_check(p: dict[str, Any]) -> None:
     from ..lattice.neighbourhoods import check_graph
-    from ..validation import check_rho
 
     check_graph(p["graph"], p["L"], p["rewire"])
-    check_rho(p["rho"])
 
 
 def graph_twin(params: dict[str, Any], seed: int | None) -> dict[str, Any]:
@@ -306,7 +313,7 @@ def graph_twin(params: dict[str, Any], seed: int | None) -> dict[str, Any]:
 register_kind(
     "graph.twin", graph_twin, stochastic=True,
     params={"graph": Param(str), "L": Param(int), "rewire": Param(float, 0.0),
-            "T": Param(int, 3), "rho": Param(float), "t_max": Param(float),
+            "T": Param(int, 3), "rho": RHO, "t_max": Param(float),
             "record_every": Param(float, 10.0)},
     check=_graph_check,
     description="the twin rule on a neighbourhood graph (blocks = Model A, moore, rewired, "
@@ -319,12 +326,10 @@ register_kind(
 
 def _ring_check(p: dict[str, Any]) -> None:
     from ..ring import Ring
-    from ..validation import check_rho
 
     ring = Ring(p["N"], p["tau"], p["kappa"])
     if "K" in p:
-        ring.check_K(p["K"])
-    check_rho(p["rho"])
+        ring.check_K(p["K"])  # T = tau K must hold an agent
 
 
 def ring_simulate(params: dict[str, Any], seed: int | None) -> dict[str, Any]:
@@ -342,8 +347,8 @@ def ring_simulate(params: dict[str, Any], seed: int | None) -> dict[str, Any]:
 
 register_kind(
     "ring.simulate", ring_simulate, stochastic=True,
-    params={"N": Param(int), "tau": Param(float), "kappa": Param(float), "K": Param(int),
-            "rho": Param(float), "t_max": Param(float, 16.0), "dt": Param(float, None)},
+    params=lambda: _ring_params_of("N", "tau", "kappa", "K", "rho", "t_max", "dt",
+                                   required=("N",)),
     check=_ring_check,
     description="Model B simulation (one replicate per task): <|zeta|> at t_max; its series",
 )
@@ -372,9 +377,8 @@ def ring_meanfield(params: dict[str, Any], seed: int | None, *,
 
 register_kind(
     "ring.meanfield", ring_meanfield, stochastic=False, takes_times=True,
-    params={"N": Param(int), "tau": Param(float), "kappa": Param(float), "rho": Param(float),
-            "t_max": Param(float), "epsilon": Param(float, 1e-3), "dt": Param(float, None),
-            "method": Param(str, "DOP853")},
+    params=lambda: _ring_params_of("N", "tau", "kappa", "rho", "t_max", "epsilon", "dt",
+                                   "method", required=("N", "t_max")),
     check=_ring_check,
     description="Model B mean field, eq. (5), from an alternating perturbation: <|zeta|> at "
                 "t_max, the linear rate of eq. (6); series <|zeta|>(t)",

@@ -263,8 +263,9 @@ class SweepSpec:
                     raise SchellingError(f"[grid] {k}: the value {x!r} appears twice")
                 seen.add(x)
             grid[k] = values
-        if kind.params is not None:
-            missing = [k for k, p in kind.params.items()
+        declared = kind.params
+        if declared is not None:
+            missing = [k for k, p in declared.items()
                        if p.default is REQUIRED and k not in fixed and k not in grid]
             if missing:
                 raise SchellingError(f"kind {kind.name!r} needs parameter {missing[0]!r}: "
@@ -279,11 +280,11 @@ class SweepSpec:
     def check_points(self, kind: TaskKind | None = None) -> None:
         """Run the kind's parameter check on every grid point (up to a cap)."""
         kind = kind or get_kind(self.kind)
-        if kind.check is None:
+        if kind.check is None and kind.params is None:
             return
         for params in itertools.islice(self.points(), MAX_CHECKED_POINTS):
             try:
-                kind.check(kind.resolve(params))
+                kind.validate(params)
             except SchellingError as err:
                 swept = {k: params[k] for k in self.grid}
                 where = f" at the grid point {_fmt(swept)}" if swept else ""
@@ -395,15 +396,16 @@ def _fmt(params: Mapping[str, Any]) -> str:
 def _coerce(kind: TaskKind, table: str, key: str, value: Any) -> Any:
     if isinstance(value, float) and not math.isfinite(value):
         raise SchellingError(f"[{table}] {key} = {value!r}: a parameter must be finite")
-    if kind.params is None:
+    declared = kind.params
+    if declared is None:
         if isinstance(value, list | Mapping) and table == "fixed":
             raise SchellingError(f"[fixed] {key} must be a number or a string; got {value!r}")
         return value
-    if key not in kind.params:
+    if key not in declared:
         raise _unknown(f"parameter in [{table}] for kind {kind.name!r}:", key,
-                       list(kind.params))
+                       list(declared.names))
     try:
-        return kind.params[key].coerce(key, value)
+        return declared[key].coerce(value)
     except SchellingError as err:
         raise SchellingError(f"[{table}] {key} = {value!r}: {err}") from None
 

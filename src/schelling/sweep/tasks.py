@@ -30,86 +30,72 @@ from typing import Any
 import numpy as np
 
 from ..errors import SchellingError
+from ..params import REQUIRED, Number, Parameter, Parameters
+
+__all__ = ["REQUIRED", "Number", "Param", "TaskKind", "execute", "get_kind", "kinds",
+           "register_kind"]
 
 Adapter = Callable[[dict[str, Any], "int | None"], Mapping[str, Any]]
 
 
-class _Required:
-    def __repr__(self) -> str:
-        return "REQUIRED"
+Declared = Parameters | Callable[[], Parameters]
 
 
-#: Default of a parameter that every task must be given.
-REQUIRED: Any = _Required()
-
-class Number(float):
-    """Marker type of a parameter that may be an integer or a float (kept as given)."""
-
-
-_TYPE_NAMES = {int: "an integer", float: "a number", str: "a string", bool: "true or false",
-               Number: "a number"}
+def Param(type: type = float, default: Any = REQUIRED, help: str = "", **bounds: Any
+          ) -> Parameter:
+    """A parameter of a user's own task kind, declared in place (``Param(int, 100)``); it is
+    named by the key it is registered under. The package's own kinds take their parameters'
+    declarations from the models (:mod:`schelling.wellmixed.params`, ...)."""
+    return Parameter("", type, default, help, **bounds)
 
 
-@dataclass(frozen=True)
-class Param:
-    """One parameter of a task kind: its type and its default (or :data:`REQUIRED`)."""
-
-    type: type = float
-    default: Any = REQUIRED
-    help: str = ""
-
-    def coerce(self, name: str, value: Any) -> Any:
-        """Return ``value`` in the canonical type, so equal values give equal task identities."""
-        kind = self.type
-        if value is None and self.default is None:
-            return None
-        if isinstance(value, np.generic):
-            value = value.item()
-        ok = True
-        if kind is bool:
-            ok = isinstance(value, bool)
-        elif kind is int:
-            if isinstance(value, float) and value.is_integer():
-                value = int(value)
-            ok = isinstance(value, int) and not isinstance(value, bool)
-        elif kind is Number:
-            ok = isinstance(value, int | float) and not isinstance(value, bool)
-        elif kind is float:
-            ok = isinstance(value, int | float) and not isinstance(value, bool)
-            if ok:
-                value = float(value)
-        elif kind is str:
-            ok = isinstance(value, str)
-        if not ok:
-            raise SchellingError(f"{name} must be {_TYPE_NAMES.get(kind, kind)}; got {value!r}")
-        return value
+def _declared(params: Mapping[str, Parameter] | Parameters) -> Parameters:
+    if isinstance(params, Parameters):
+        return params
+    return Parameters(*(p.replace(name=k) for k, p in params.items()))
 
 
 @dataclass(frozen=True)
 class TaskKind:
     """A registered kind of task.
 
-    ``params`` maps each parameter name to its :class:`Param` (``None``: the
-    adapter takes any parameters, unchecked). ``check(params)`` (optional)
-    raises :class:`SchellingError` for a bad parameter point, cheaply, so that a
-    sweep file with a bad value is refused before anything runs.
+    ``declared`` holds the declarations of the parameters it takes (:class:`Parameters`, or a
+    function returning them, read whenever they are needed: a changed declaration shows at
+    once), ``None`` for an adapter that takes any parameters, unchecked. Every point of a
+    sweep is checked against the declared types, ranges and choices, then by ``check(params)``
+    (optional), which raises :class:`SchellingError` for what only the model knows, cheaply,
+    so that a sweep file with a bad value is refused before anything runs.
     """
 
     name: str
     adapter: Adapter
     stochastic: bool
-    params: Mapping[str, Param] | None = None
+    declared: Declared | None = None
     check: Callable[[dict[str, Any]], None] | None = None
     description: str = ""
     takes_times: bool = False
 
+    @property
+    def params(self) -> Parameters | None:
+        """The declared parameters (None: any, unchecked)."""
+        d = self.declared
+        return d() if callable(d) else d
+
     def resolve(self, params: Mapping[str, Any]) -> dict[str, Any]:
         """The parameters with defaults filled in (what the adapter sees)."""
-        if self.params is None:
+        declared = self.params
+        if declared is None:
             return dict(params)
-        out = {k: p.default for k, p in self.params.items() if p.default is not REQUIRED}
-        out.update(params)
-        return out
+        return {**declared.defaults(), **params}
+
+    def validate(self, params: Mapping[str, Any]) -> None:
+        """Check one point: its values against their declarations, then the kind's own
+        check on the resolved point."""
+        declared = self.params
+        if declared is not None:
+            declared.check(params, what=f"kind {self.name!r}")
+        if self.check is not None:
+            self.check(self.resolve(params))
 
 
 _REGISTRY: dict[str, TaskKind] = {}
@@ -120,7 +106,7 @@ def register_kind(
     adapter: Adapter,
     *,
     stochastic: bool,
-    params: Mapping[str, Param] | None = None,
+    params: Mapping[str, Parameter] | Declared | None = None,
     check: Callable[[dict[str, Any]], None] | None = None,
     description: str = "",
     takes_times: bool = False,
@@ -128,14 +114,17 @@ def register_kind(
 ) -> TaskKind:
     """Add a task kind to the registry (``replace=True`` to overwrite one).
 
+    ``params``: the declarations (:class:`~schelling.params.Parameters`, a function returning
+    them, or a mapping of names to :func:`Param`), or None for any parameters.
+
     ``takes_times``: the adapter takes a keyword ``times`` (the sweep's time grid,
     or None) and records its series there itself; otherwise its series are put on
     the grid by linear interpolation.
     """
     if name in _REGISTRY and not replace:
         raise SchellingError(f"task kind {name!r} is already registered")
-    kind = TaskKind(name=name, adapter=adapter, stochastic=stochastic,
-                    params=dict(params) if params is not None else None,
+    declared = params if params is None or callable(params) else _declared(params)
+    kind = TaskKind(name=name, adapter=adapter, stochastic=stochastic, declared=declared,
                     check=check, description=description, takes_times=takes_times)
     _REGISTRY[name] = kind
     return kind
@@ -296,13 +285,6 @@ def _random_walk(params: dict[str, Any], seed: int | None) -> dict[str, Any]:
     }
 
 
-def _check_random_walk(params: dict[str, Any]) -> None:
-    if params["n_steps"] < 1:
-        raise SchellingError(f"n_steps must be at least 1; got n_steps={params['n_steps']}")
-    if params["sigma"] < 0:
-        raise SchellingError(f"sigma must be non-negative; got sigma={params['sigma']}")
-
-
 def _fail(params: dict[str, Any], seed: int | None) -> dict[str, Any]:
     """Returns y = 2 x; raises RuntimeError when x == fail_at, or with ``crash = true`` kills
     its own process there (to test how failures and dying workers are handled)."""
@@ -316,9 +298,8 @@ def _fail(params: dict[str, Any], seed: int | None) -> dict[str, Any]:
 
 register_kind(
     "test.random_walk", _random_walk, stochastic=True,
-    params={"n_steps": Param(int, 100), "drift": Param(float, 0.0),
-            "sigma": Param(float, 1.0), "sleep": Param(float, 0.0)},
-    check=_check_random_walk,
+    params={"n_steps": Param(int, 100, minimum=1), "drift": Param(float, 0.0),
+            "sigma": Param(float, 1.0, minimum=0.0), "sleep": Param(float, 0.0)},
     description="test: a seeded Gaussian random walk (x over t = 0..n_steps)",
 )
 

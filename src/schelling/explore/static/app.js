@@ -69,6 +69,7 @@ function onBinary(buf) {
 // ---- the schema and the controls ---------------------------------------------------------
 function onSchema(msg) {
   app.schema = msg.models;
+  applyColours(Object.values(msg.models)[0].colours);
   $("version").textContent = msg.version;
   const nav = $("models");
   nav.innerHTML = "";
@@ -406,10 +407,20 @@ setInterval(() => {
 }, 1000);
 
 // ---- pictures ----------------------------------------------------------------------------
+function applyColours(c) {
+  // the package's colours (schelling.colours, sent with the schema): pictures and style sheet
+  app.colours = c;
+  app.lut = null;
+  const root = document.documentElement.style;
+  root.setProperty("--a", c.A);
+  root.setProperty("--b", c.B);
+}
+
 function palette() {
   if (app.lut) return app.lut;
   // the index codes: vacant, A, B, unhappy A, unhappy B, gap (as in render.py)
-  const colours = ["#ffffff", "#c0392b", "#5dade2", "#5b0f0a", "#154360", "#d5d8dc"];
+  const c = app.colours;
+  const colours = [c.vacant, c.A, c.B, c.unhappy_A, c.unhappy_B, c.gap];
   const lut = new Uint32Array(256);
   colours.forEach((c, i) => {
     const r = parseInt(c.slice(1, 3), 16), g = parseInt(c.slice(3, 5), 16), b = parseInt(c.slice(5, 7), 16);
@@ -482,12 +493,12 @@ function drawRing(h, payload) {
   for (let i = 0; i < N; i++) {
     const a = f[i], b = f[N + i];
     const x = m.l + i * bw + gap / 2, w = bw - gap;
-    ctx.fillStyle = "#eeeeee"; ctx.fillRect(x, m.t, w, ph);
-    ctx.fillStyle = "#c0392b"; ctx.fillRect(x, m.t + ph * (1 - a), w, ph * a);
-    ctx.fillStyle = "#5dade2"; ctx.fillRect(x, m.t + ph * (1 - a - b), w, ph * b);
+    ctx.fillStyle = app.colours.ring_vacant; ctx.fillRect(x, m.t, w, ph);
+    ctx.fillStyle = app.colours.A; ctx.fillRect(x, m.t + ph * (1 - a), w, ph * a);
+    ctx.fillStyle = app.colours.B; ctx.fillRect(x, m.t + ph * (1 - a - b), w, ph * b);
     if (h.mf_alpha) {
       const y = m.t + ph * (1 - h.mf_alpha[i]);
-      ctx.strokeStyle = "#222222"; ctx.lineWidth = 2;
+      ctx.strokeStyle = app.colours.theory; ctx.lineWidth = 2;
       ctx.beginPath(); ctx.moveTo(x, y); ctx.lineTo(x + w, y); ctx.stroke();
     }
   }
