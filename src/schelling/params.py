@@ -240,7 +240,7 @@ class Parameter:
                                        default=None if value is REQUIRED else value, **kwargs)
         kwargs["type"] = self._argparse_type()
         if self.choices:
-            kwargs["choices"] = list(self.choices)
+            kwargs["choices"] = self.choices  # the declared tuple itself, not a copy
         if needed:
             kwargs["required"] = True
         else:

@@ -15,10 +15,11 @@ from ..params import Parameters
 
 
 class _ArgumentParser(argparse.ArgumentParser):
-    """argparse with one-line errors and exit status 2."""
+    """argparse with one-line errors and exit status 2, in the form of every other error of
+    the command line (``schelling: error: ...``), the command named for its help."""
 
     def error(self, message: str) -> None:  # type: ignore[override]
-        sys.stderr.write(f"{self.prog}: error: {message}\n")
+        sys.stderr.write(f"schelling: error: {message} (see: {self.prog} --help)\n")
         sys.exit(2)
 
     def _get_values(self, action: argparse.Action, arg_strings: list[str]) -> Any:

@@ -24,6 +24,7 @@ from ..ring import Ring
 from ..ring.linear import linear_prediction
 from ..wellmixed import WellMixed
 from ..wellmixed.meanfield import integrate as integrate_model_a
+from ..wellmixed.params import JAM_THRESHOLD
 from ..wellmixed.stepper import WellMixedStepper
 from . import render
 from .schema import SCHEMAS, ModelSchema
@@ -381,7 +382,7 @@ class WellMixedRun(Run):
         if wa == 0 and wb == 0:
             return "jammed for good: no vacancy is acceptable to anyone"
         if math.isfinite(st.unjamming_time):
-            return f"unjammed at t = {st.unjamming_time:.6g} (x fell below 0.25)"
+            return f"unjammed at t = {st.unjamming_time:.6g} (x fell below {JAM_THRESHOLD:g})"
         return ""
 
     def _image(self) -> np.ndarray:

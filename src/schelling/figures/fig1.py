@@ -40,6 +40,7 @@ from ..lattice import Lattice
 from ..seeds import SeedLike, resolve_seed
 from ..wellmixed import WellMixed
 from ..wellmixed import jamming as _jamming
+from ..wellmixed.params import JAM_THRESHOLD
 from . import _style
 from ._base import (
     Task,
@@ -59,7 +60,7 @@ if TYPE_CHECKING:
 FIGURE = "fig1"
 STOCHASTIC = True
 #: x below which a finite city counts as segregated (half way between jammed and segregated)
-TRANSITION_LEVEL = 0.25
+TRANSITION_LEVEL = JAM_THRESHOLD
 
 
 def _grid(start: float, stop: float, step: float) -> tuple[float, ...]:

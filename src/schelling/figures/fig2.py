@@ -19,6 +19,7 @@ import xarray as xr
 from ..seeds import SeedLike, resolve_seed
 from ..wellmixed import WellMixed
 from ..wellmixed.meanfield import integrate
+from ..wellmixed.params import JAM_THRESHOLD
 from . import _style
 from ._base import (
     check_positive,
@@ -34,7 +35,7 @@ if TYPE_CHECKING:
 FIGURE = "fig2"
 STOCHASTIC = True
 #: x below which a run counts as unjammed (as :mod:`schelling.wellmixed.stochastic`)
-UNJAMMED_LEVEL = 0.25
+UNJAMMED_LEVEL = JAM_THRESHOLD
 
 
 @dataclass(frozen=True)
