@@ -48,12 +48,18 @@ def _export(ref: str, into: Path) -> Path:
     return into / "src"
 
 
-def _run(args: list[str], src: Path) -> float:
+def _run(args: list[str], src: Path) -> tuple[float, float]:
+    """(wall time, CPU time: user + system) of one fresh process running the command."""
     env = {**os.environ, "PYTHONPATH": str(src)}
     start = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "schelling.cli", *args], env=env, check=True,
-                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    return time.perf_counter() - start
+    proc = subprocess.Popen([sys.executable, "-m", "schelling.cli", *args], env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    _, status, usage = os.wait4(proc.pid, 0)
+    wall = time.perf_counter() - start
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    if proc.returncode != 0:
+        raise RuntimeError(f"{args} failed with status {proc.returncode}")
+    return wall, usage.ru_utime + usage.ru_stime
 
 
 def _which(src: Path) -> str:
@@ -75,36 +81,47 @@ def main() -> None:
             trees["baseline"] = _export(opts.baseline, Path(tmp))
         for name, src in trees.items():  # each run imports the tree it is meant to
             assert _which(src).startswith(str(src)), (name, _which(src))
-        times: dict[str, dict[str, list[float]]] = {t: {c: [] for c in COMMANDS}
-                                                    for t in trees}
+        wall: dict[str, dict[str, list[float]]] = {t: {c: [] for c in COMMANDS} for t in trees}
+        cpu: dict[str, dict[str, list[float]]] = {t: {c: [] for c in COMMANDS} for t in trees}
         for label, args in COMMANDS.items():
             for src in trees.values():
                 _run(args, src)  # warm-up: byte-code and numba caches
             for _ in range(opts.repeats):
                 for tree, src in trees.items():
-                    times[tree][label].append(_run(args, src))
+                    w, c = _run(args, src)
+                    wall[tree][label].append(w)
+                    cpu[tree][label].append(c)
 
     rows = []
-    print(f"{'command':34s}" + "".join(f"{t + ' (s)':>16s}" for t in trees)
-          + ("   ratio" if len(trees) > 1 else ""))
+    print(f"{'command':30s}" + "".join(f"{t + ' wall/cpu (s)':>26s}" for t in trees)
+          + ("  ratio wall/cpu" if len(trees) > 1 else ""))
     for label in COMMANDS:
-        med = {t: statistics.median(times[t][label]) for t in trees}
-        row = {"command": "schelling " + label, "argv": COMMANDS[label],
-               **{f"{t}_median_s": med[t] for t in trees},
-               **{f"{t}_runs_s": times[t][label] for t in trees}}
-        if "baseline" in med:
-            row["speedup"] = med["baseline"] / med["current"]
+        mw = {t: statistics.median(wall[t][label]) for t in trees}
+        mc = {t: statistics.median(cpu[t][label]) for t in trees}
+        row: dict = {"command": "schelling " + label, "argv": COMMANDS[label]}
+        for t in trees:
+            row.update({f"{t}_wall_median_s": mw[t], f"{t}_cpu_median_s": mc[t],
+                        f"{t}_wall_runs_s": wall[t][label], f"{t}_cpu_runs_s": cpu[t][label]})
+        line = f"{label:30s}" + "".join(f"{mw[t]:16.3f} / {mc[t]:6.3f}" for t in trees)
+        if "baseline" in trees:
+            row["speedup_wall"] = mw["baseline"] / mw["current"]
+            row["speedup_cpu"] = mc["baseline"] / mc["current"]
+            line += f"{row['speedup_wall']:9.2f} / {row['speedup_cpu']:.2f}"
         rows.append(row)
-        print(f"{label:34s}" + "".join(f"{med[t]:16.3f}" for t in trees)
-              + (f"{row['speedup']:8.2f}" if "speedup" in row else ""))
+        print(line)
+    load = os.getloadavg()
     result = {
-        "benchmark": "command-line start-up (fresh process, median wall time)",
+        "benchmark": "command-line start-up (fresh process; median wall and CPU time, user + "
+                     "system, of the process)",
         "repeats": opts.repeats, "baseline": opts.baseline,
         "machine": {"platform": platform.platform(), "processor": platform.processor(),
                     "python": platform.python_version(), "cpus": os.cpu_count(),
-                    "note": "2 cores shared with other jobs; runs interleaved current/baseline"},
+                    "load_average_at_end": load,
+                    "note": "cores shared with other jobs: wall times grow with the load, CPU "
+                            "times less so; runs interleaved current/baseline"},
         "rows": rows,
     }
+    print(f"load average {load[0]:.1f} on {os.cpu_count()} cores")
     out = Path(opts.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=2) + "\n")
