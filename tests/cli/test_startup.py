@@ -22,7 +22,7 @@ pytestmark = pytest.mark.integration
 
 HEAVY = ("numpy", "numba", "scipy", "xarray", "dask", "matplotlib", "pandas")
 #: What a short simulation of Model A must not load.
-NOT_FOR_A_SIMULATION = ("scipy.integrate", "xarray", "dask", "pandas", "matplotlib",
+NOT_FOR_A_SIMULATION = ("scipy.integrate", "xarray", "dask", "pandas", "matplotlib", "tqdm",
                         "schelling.wellmixed.meanfield", "schelling.wellmixed.jamming",
                         "schelling.wellmixed.steady", "schelling.wellmixed.unjamming",
                         "schelling.wellmixed._meanfield_kernels", "schelling.sweep.tasks")
