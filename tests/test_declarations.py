@@ -65,6 +65,12 @@ def test_a_changed_range_shows_in_the_cli_the_sweep_and_the_explorer(monkeypatch
     with pytest.raises(SchellingError, match="must lie between 2 and 20; got K=30"):
         _sweep(K=30, rho=0.1)
     assert _sweep(K=12, rho=0.1).fixed["K"] == 12
+    # the model itself, at construction
+    from schelling.wellmixed import WellMixed
+
+    assert WellMixed(K=12, T=3).K == 12
+    with pytest.raises(SchellingError, match="must lie between 2 and 20; got K=30"):
+        WellMixed(K=30, T=3)
     # the explorer: the declared bound is narrower than its own slider end (36)
     K = schema.build_schemas()["wellmixed"].param("K")
     assert K.maximum == 20
@@ -81,6 +87,20 @@ def test_a_changed_default_shows_in_the_cli_the_sweep_and_the_explorer(monkeypat
     kind = get_kind("wellmixed.meanfield")
     assert kind.resolve({"rho": 0.1})["K"] == 7
     assert schema.build_schemas()["wellmixed"].param("K").default == 7
+
+
+def test_a_changed_simulation_range_shows_in_simulate_and_its_command(monkeypatch, capsys):
+    from schelling.wellmixed import WellMixed
+
+    narrowed = wellmixed_params.PARAMS.replace("jam_threshold", maximum=0.5)
+    monkeypatch.setattr(wellmixed_params, "PARAMS", narrowed)
+    model = WellMixed(9, 3)
+    with pytest.raises(SchellingError, match=r"must lie in \(0, 0.5\]; got jam_threshold=0.6"):
+        model.simulate(N=20, rho=0.2, t_max=1, seed=1, jam_threshold=0.6)
+    assert model.simulate(N=20, rho=0.2, t_max=1, seed=1, jam_threshold=0.4).jam_threshold == 0.4
+    argv = ["simulate", "wellmixed", "--N", "20", "--rho", "0.2", "--t-max", "1",
+            "--jam-threshold", "0.6"]
+    assert main(argv) == 2 and "(0, 0.5]" in capsys.readouterr().err
 
 
 def test_a_changed_rule_option_shows_everywhere(monkeypatch):
