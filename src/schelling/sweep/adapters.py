@@ -46,10 +46,6 @@ from ..ring import params as _ring_params
 from ..wellmixed import params as _wellmixed_params
 from .tasks import Param, register_kind
 
-# Each kind's parameters are its model's declarations (read when needed: a changed declaration
-# shows at once), with the defaults a sweep has always had where they differ from the
-# command line's (a sweep names N, and simulates with the rejection-free engine).
-
 
 def _grid_up_to(times: list[float] | None, t_max: float | None) -> np.ndarray | None:
     """The sweep's time grid, cut at t_max (the model records within [0, t_max])."""
@@ -66,9 +62,11 @@ def _final(x: Any) -> float:
     return float(x[-1]) if x.size else math.nan
 
 
-# ---- Model A: mean field ----------------------------------------------------------------
-
-def _wellmixed_meanfield_params() -> Any:
+# ---- each kind's parameters ----------------------------------------------------------------
+# Its model's declarations, read when needed (a changed declaration shows at once), with the
+# defaults a sweep has always had where they differ from the command line's (a sweep names N,
+# and simulates with the rejection-free engine).
+def _wellmixed_meanfield_params() -> Parameters:
     """K, the rule options (schelling.rules.from_options) and phi, rho, t_max (None: to
     equilibrium), the integrator and the initial state."""
     P = _wellmixed_params.PARAMS
@@ -77,7 +75,7 @@ def _wellmixed_meanfield_params() -> Any:
             + P.select("method", "dt", "initial"))
 
 
-def _wellmixed_simulate_params() -> Any:
+def _wellmixed_simulate_params() -> Parameters:
     P = _wellmixed_params.PARAMS
     return (P.select("K") + _rule_options.RULE_OPTIONS
             + [P["N"].replace(default=REQUIRED)] + P.select("rho", "t_max")
@@ -85,7 +83,7 @@ def _wellmixed_simulate_params() -> Any:
             + P.select("record_every", "jam_threshold"))
 
 
-def _wellmixed_unjamming_params() -> Any:
+def _wellmixed_unjamming_params() -> Parameters:
     P = _wellmixed_params.PARAMS
     T = _rule_options.RULE_OPTIONS["T"].replace(default=_rule_options.DEFAULT_T)
     U = _wellmixed_params.UNJAMMING
@@ -94,7 +92,7 @@ def _wellmixed_unjamming_params() -> Any:
                       *U.select("predict", "predict_limit"))
 
 
-def _lattice_simulate_params() -> Any:
+def _lattice_simulate_params() -> Parameters:
     P, R = _lattice_params.PARAMS, _rule_options.RULE_OPTIONS
     return (P.select("L", "T", "rule", "boundary", "neighbourhood", "radius", "wanted_share",
                      "wanted_count", "rho", "t_max", "record_every", "s_every", "schedule")
@@ -102,7 +100,7 @@ def _lattice_simulate_params() -> Any:
             + [R["phi"].replace(default=None)])
 
 
-def _lattice_regime_params() -> Any:
+def _lattice_regime_params() -> Parameters:
     declared = _lattice_params.PARAMS.select(
         "L", "T", "rule", "boundary", "neighbourhood", "radius", "rho", "t_max", "record_every")
     return Parameters(*declared.replace("rule", default="gauvin"),
@@ -110,7 +108,7 @@ def _lattice_regime_params() -> Any:
                       Param(float, 0.25).replace(name="x_segregated"))
 
 
-def _ring_params_of(*names: str, required: tuple[str, ...] = ()) -> Any:
+def _ring_params_of(*names: str, required: tuple[str, ...] = ()) -> Parameters:
     """Model B's named declarations, those in ``required`` made required."""
     chosen = _ring_params.PARAMS.select(*names)
     for name in required:
@@ -118,6 +116,7 @@ def _ring_params_of(*names: str, required: tuple[str, ...] = ()) -> Any:
     return chosen
 
 
+# ---- Model A: mean field ----------------------------------------------------------------
 def _wellmixed_model(p: dict[str, Any]) -> Any:
     from .. import rules
     from ..wellmixed import WellMixed
