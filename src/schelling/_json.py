@@ -12,12 +12,11 @@ from __future__ import annotations
 import math
 from typing import Any
 
-import numpy as np
-
 
 def jsonable(value: Any, *, finite: bool = False) -> Any:
     """``value`` with every numpy scalar, array and tuple replaced by plain Python values.
 
+    >>> import numpy as np
     >>> jsonable({"x": np.float64(0.5), 1: (np.int64(2), np.array([np.nan]))})
     {'x': 0.5, '1': [2, [nan]]}
     >>> jsonable([np.nan, np.inf, 1.5], finite=True)
@@ -27,10 +26,9 @@ def jsonable(value: Any, *, finite: bool = False) -> Any:
         return {str(k): jsonable(v, finite=finite) for k, v in value.items()}
     if isinstance(value, list | tuple):
         return [jsonable(v, finite=finite) for v in value]
-    if isinstance(value, np.ndarray):
+    if type(value).__module__ == "numpy" and hasattr(value, "tolist"):  # arrays and scalars
+        # (numpy is not imported here: building the command line must not load it)
         return jsonable(value.tolist(), finite=finite)
-    if isinstance(value, np.generic):
-        value = value.item()
     if finite and isinstance(value, float) and not math.isfinite(value):
         return None
     return value
@@ -39,6 +37,6 @@ def jsonable(value: Any, *, finite: bool = False) -> Any:
 def numpy_scalar(obj: Any) -> Any:
     """A ``default=`` for :func:`json.dumps`: a numpy scalar as its Python number; anything
     else the encoder does not know raises :class:`TypeError`."""
-    if isinstance(obj, np.generic):
+    if type(obj).__module__ == "numpy" and getattr(obj, "ndim", None) == 0:
         return obj.item()
     raise TypeError(f"a {type(obj).__name__} is not a JSON value: {obj!r}")

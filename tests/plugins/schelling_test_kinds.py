@@ -52,8 +52,8 @@ def fail(params: dict[str, Any], seed: int | None) -> dict[str, Any]:
 if "test.random_walk" not in kinds():
     register_kind(
         "test.random_walk", random_walk, stochastic=True,
-        params={"n_steps": Param(int, 100), "drift": Param(float, 0.0),
-                "sigma": Param(float, 1.0), "sleep": Param(float, 0.0)},
+        params={"n_steps": Param(int, 100, minimum=1), "drift": Param(float, 0.0),
+                "sigma": Param(float, 1.0, minimum=0.0), "sleep": Param(float, 0.0)},
         check=_check_random_walk,
         description="test: a seeded Gaussian random walk (x over t = 0..n_steps)",
     )

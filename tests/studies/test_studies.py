@@ -34,7 +34,7 @@ def test_each_grid_is_sweeps_of_registered_kinds(name):
 
 def test_the_sweep_registry_alone_has_no_study_kind():
     code = ("import schelling.sweep.tasks as t; a = 'lattice.regime' in t.kinds(); "
-            "import schelling.studies; print(a, 'lattice.regime' in t.kinds())")
+            "import schelling.studies.kinds; print(a, 'lattice.regime' in t.kinds())")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True, env={"PATH": "/usr/bin:/bin"}).stdout.split()
     assert out == ["False", "True"]

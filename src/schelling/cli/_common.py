@@ -12,13 +12,15 @@ from typing import Any
 
 from .._json import jsonable
 from ..errors import SchellingError
+from ..params import Parameters
 
 
 class _ArgumentParser(argparse.ArgumentParser):
-    """argparse with one-line errors and exit status 2."""
+    """argparse with one-line errors and exit status 2, in the form of every other error of
+    the command line (``schelling: error: ...``), the command named for its help."""
 
     def error(self, message: str) -> None:  # type: ignore[override]
-        sys.stderr.write(f"{self.prog}: error: {message}\n")
+        sys.stderr.write(f"schelling: error: {message} (see: {self.prog} --help)\n")
         sys.exit(2)
 
     def _get_values(self, action: argparse.Action, arg_strings: list[str]) -> Any:
@@ -99,6 +101,15 @@ def run_command(args: argparse.Namespace) -> int:
     else:
         sys.stdout.write(summary.rstrip("\n") + "\n")
     return 0
+
+
+def add_declared(parser: Any, params: Parameters, *names: str, title: str | None = None,
+                 **overrides: dict[str, Any]) -> None:
+    """Add the options of the named declared parameters (:mod:`schelling.params`) to a
+    command's parser, in an argument group ``title`` if given; ``overrides[name]`` changes
+    one option's default, requiredness or help for this command only."""
+    target = parser.add_argument_group(title) if title else parser
+    params.add_arguments(target, *names, **overrides)
 
 
 def positive_float(text: str) -> float:

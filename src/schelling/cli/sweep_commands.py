@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import SchellingError
-from ..sweep.spec import MAX_TASKS
+from ..sweep.limits import MAX_TASKS
 from ._common import Parsers, positive_int, seed_arg, workers_arg
 
 
@@ -58,7 +58,7 @@ def _assignments(items: list[str] | None, option: str, grid: bool) -> dict[str, 
 
 
 def _spec(args: argparse.Namespace):
-    from .. import studies  # noqa: F401  (registers the studies' sweep kinds)
+    from ..studies import kinds  # noqa: F401  (registers the studies' sweep kinds)
     from ..sweep.spec import SweepSpec, parse_toml, read_sweep_file, spec_from_options
 
     overrides = {
@@ -103,7 +103,7 @@ def _run(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
 
 
 def _status(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
-    from .. import studies  # noqa: F401  (registers the studies' sweep kinds)
+    from ..studies import kinds  # noqa: F401  (registers the studies' sweep kinds)
     from ..sweep import status
 
     result = status(args.directory)
@@ -111,7 +111,7 @@ def _status(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
 
 
 def _collect(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
-    from .. import studies  # noqa: F401  (registers the studies' sweep kinds)
+    from ..studies import kinds  # noqa: F401  (registers the studies' sweep kinds)
     from ..sweep import collect
 
     result = collect(args.directory, format=args.format)
@@ -119,7 +119,7 @@ def _collect(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
 
 
 def _kinds(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
-    from .. import studies  # noqa: F401  (registers the studies' sweep kinds)
+    from ..studies import kinds  # noqa: F401  (registers the studies' sweep kinds)
     from ..sweep.tasks import REQUIRED, kinds
 
     lines = []

@@ -9,21 +9,19 @@ from typing import Any, Literal
 import numpy as np
 
 from ..errors import SchellingError
+from ..rule_options import COMPARES, DEFAULT_PHI, DEFAULT_T  # noqa: F401 (declared once)
 
 #: Table index of each agent type.
 A, B = 0, 1
 TYPE_NAMES = ("A", "B")
-#: The threshold of the paper (K = 9, T = 3), used when no threshold is given.
-DEFAULT_T = 3
+#: The threshold of the paper (K = 9, T = 3), used when no threshold is given, equal groups
+#: (phi = 1/2), the compare modes and the flat option keys are declared once, with the other
+#: flat options, in schelling.rule_options.
 #: Slack for comparing a count with a share times a count (1/3 of 3 neighbours is 1): the same as
 #: the lattice presets use, so that their tables come out identical.
 _EPS = 1e-9
 
-#: Equal groups: the paper's city.
-DEFAULT_PHI = 0.5
-
 Compare = Literal["tolerance", "origin"]
-COMPARES: tuple[str, ...] = ("tolerance", "origin")
 
 
 # ----------------------------------------------------------------------------------------

@@ -7,6 +7,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from ..errors import SchellingError
+from ..rule_options import OPTION_KEYS  # noqa: F401 (the flat options, declared once)
 from ._common import DEFAULT_T
 from .objects import (
     _CRITERIA,
@@ -61,9 +62,6 @@ def from_dict(d: Mapping[str, Any]) -> Rule:
         raise SchellingError(f"bad description of a rule {dict(d)!r}: {err}") from None
 
 
-#: The flat options that :func:`from_options` takes (the CLI's and the sweep files' keys).
-OPTION_KEYS: tuple[str, ...] = ("T", "T_A", "T_B", "share", "share_B", "strict", "temperature",
-                                "compare", "push")
 
 
 def from_options(*, T: int | None = None, T_A: int | None = None, T_B: int | None = None,

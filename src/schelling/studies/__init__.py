@@ -22,7 +22,11 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from . import kinds as _kinds  # noqa: F401  (registers the studies' sweep kinds)
+
+def register_kinds() -> None:
+    """Register the studies' sweep kinds (:mod:`schelling.studies.kinds`). Not done on import,
+    so that a command line can list the studies without loading numpy."""
+    from . import kinds  # noqa: F401
 
 Table = list[dict[str, Any]]
 
@@ -39,6 +43,7 @@ class Study:
 
     def grid(self, quick: bool = False) -> list[Any]:
         """The sweep specs the study runs (``quick``: its small preset)."""
+        register_kinds()
         return self._grid(quick)
 
     def analyse(self, result: Any) -> dict[str, Table]:
@@ -48,6 +53,7 @@ class Study:
     def run(self, *, quick: bool = False, out: Any = None, workers: int | None = None,
             progress: bool | None = None) -> Any:
         """Run (or resume, from the sweep folders under ``out``) the study; its result."""
+        register_kinds()
         return self._run(quick=quick, out=out, workers=workers, progress=progress)
 
 

@@ -20,8 +20,12 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from .. import rule_options as _rule_options
+from ..lattice import params as _lattice_params
+from ..params import REQUIRED, RHO, Parameters
 from ..sweep.adapters import _lattice, _lattice_check
-from ..sweep.tasks import Number, Param, kinds, register_kind
+from ..sweep.tasks import Param, kinds, register_kind
+from ..wellmixed import params as _wellmixed_params
 
 # ---- Model A: one finite city near the jamming point ------------------------------------------
 
@@ -101,17 +105,38 @@ def _jamming_check(p: dict[str, Any]) -> None:
     _jamming_model(p)
 
 
+# ---- each kind's parameters: its model's declarations ------------------------------------
+def _wellmixed_unjamming_params() -> Parameters:
+    P = _wellmixed_params.PARAMS
+    T = _rule_options.RULE_OPTIONS["T"].replace(default=_rule_options.DEFAULT_T)
+    U = _wellmixed_params.UNJAMMING
+    return Parameters(P["K"], T, P["N"].replace(default=REQUIRED), P["rho"], P["t_max"],
+                      *U.select("lower", "upper", "settled"), P["record_every"],
+                      *U.select("predict", "predict_limit"))
+
+
+def _lattice_regime_params() -> Parameters:
+    declared = _lattice_params.PARAMS.select(
+        "L", "T", "rule", "boundary", "neighbourhood", "radius", "rho", "t_max", "record_every")
+    return Parameters(*declared.replace("rule", default="gauvin"),
+                      Param(float, 0.25).replace(name="window"),
+                      Param(float, 0.25).replace(name="x_segregated"))
+
+
+
+def _jamming_point_params() -> Parameters:
+    P, R = _wellmixed_params.PARAMS, _rule_options.RULE_OPTIONS
+    return Parameters(P["K"].replace(default=REQUIRED), R["T"].replace(default=REQUIRED),
+                      *R.select("phi", "push", "temperature"), P["tol"].replace(default=1e-6))
+
+
 def register() -> None:
     """Register the kinds (once; importing this module does it)."""
     if "lattice.regime" in kinds():
         return
     register_kind(
         "wellmixed.unjamming", wellmixed_unjamming, stochastic=True,
-        params={"K": Param(int, 9), "T": Param(int, 3), "N": Param(int), "rho": Param(float),
-                "t_max": Param(float), "lower": Param(float, 0.25),
-                "upper": Param(float, 0.40), "settled": Param(float, 0.10),
-                "record_every": Param(float, None), "predict": Param(bool, True),
-                "predict_limit": Param(float, 1e6)},
+        params=_wellmixed_unjamming_params,
         check=_wellmixed_unjamming_check,
         description="Model A, one city near rho_c (one replicate per task): status (unjammed/"
                     "absorbed/jammed), unjamming_time, absorption_time, eq. (2) verdict of its "
@@ -119,11 +144,7 @@ def register() -> None:
     )
     register_kind(
         "lattice.regime", lattice_regime, stochastic=True,
-        params={"L": Param(int), "T": Param(Number, None), "rule": Param(str, "gauvin"),
-                "boundary": Param(str, "periodic"), "neighbourhood": Param(str, "moore"),
-                "radius": Param(int, 1), "rho": Param(float), "t_max": Param(float),
-                "record_every": Param(float, None), "window": Param(float, 0.25),
-                "x_segregated": Param(float, 0.25)},
+        params=_lattice_regime_params,
         check=_lattice_check,
         description="one lattice run's regime (frozen / segregated / mixed) and its late-time "
                     "s, x, unlike pairs (schelling.studies.lattice_phases)",
@@ -131,7 +152,7 @@ def register() -> None:
     register_kind(
         "graph.twin", graph_twin, stochastic=True,
         params={"graph": Param(str), "L": Param(int), "rewire": Param(float, 0.0),
-                "T": Param(int, 3), "rho": Param(float), "t_max": Param(float),
+                "T": Param(int, 3), "rho": RHO, "t_max": Param(float),
                 "record_every": Param(float, 10.0)},
         check=_graph_check,
         description="the twin rule on a neighbourhood graph (blocks = Model A, moore, rewired, "
@@ -139,9 +160,7 @@ def register() -> None:
     )
     register_kind(
         "wellmixed.jamming_point", wellmixed_jamming_point, stochastic=False,
-        params={"K": Param(int), "T": Param(int), "phi": Param(float, 0.5),
-                "push": Param(bool, False), "temperature": Param(float, None),
-                "tol": Param(float, 1e-6)},
+        params=_jamming_point_params,
         check=_jamming_check,
         description="Model A, eq. (2): rho_c at one (K, T) and rule, by bisection to tol",
     )

@@ -35,7 +35,12 @@ from typing import Any
 
 import numpy as np
 
-from .tasks import Number, Param, register_kind
+from .. import rule_options as _rule_options
+from ..lattice import params as _lattice_params
+from ..params import REQUIRED, Parameters
+from ..ring import params as _ring_params
+from ..wellmixed import params as _wellmixed_params
+from .tasks import register_kind
 
 
 def _grid_up_to(times: list[float] | None, t_max: float | None) -> np.ndarray | None:
@@ -53,23 +58,46 @@ def _final(x: Any) -> float:
     return float(x[-1]) if x.size else math.nan
 
 
+# ---- each kind's parameters ----------------------------------------------------------------
+# Its model's declarations, read when needed (a changed declaration shows at once), with the
+# defaults a sweep has always had where they differ from the command line's (a sweep names N,
+# and simulates with the rejection-free engine).
+def _wellmixed_meanfield_params() -> Parameters:
+    """K, the rule options (schelling.rules.from_options) and phi, rho, t_max (None: to
+    equilibrium), the integrator and the initial state."""
+    P = _wellmixed_params.PARAMS
+    return (P.select("K") + _rule_options.RULE_OPTIONS + P.select("rho")
+            + [P["t_max"].replace(default=None, help="None: to equilibrium")]
+            + P.select("method", "dt", "initial"))
+
+
+def _wellmixed_simulate_params() -> Parameters:
+    P = _wellmixed_params.PARAMS
+    return (P.select("K") + _rule_options.RULE_OPTIONS
+            + [P["N"].replace(default=REQUIRED)] + P.select("rho", "t_max")
+            + [P["engine"].replace(default="rejection-free")]
+            + P.select("record_every", "jam_threshold"))
+
+
+
+def _lattice_simulate_params() -> Parameters:
+    P, R = _lattice_params.PARAMS, _rule_options.RULE_OPTIONS
+    return (P.select("L", "T", "rule", "boundary", "neighbourhood", "radius", "wanted_share",
+                     "wanted_count", "rho", "t_max", "record_every", "s_every", "schedule")
+            + R.select("T_A", "T_B", "share", "temperature", "push")
+            + [R["phi"].replace(default=None)])
+
+
+
+def _ring_params_of(*names: str, required: tuple[str, ...] = ()) -> Parameters:
+    """Model B's named declarations, those in ``required`` made required."""
+    chosen = _ring_params.PARAMS.select(*names)
+    for name in required:
+        chosen = chosen.replace(name, default=REQUIRED)
+    return chosen
+
+
 # ---- Model A: mean field ----------------------------------------------------------------
-
-#: The move-rule keys of Model A's kinds (schelling.rules.from_options), and phi.
-_RULE_PARAMS = {
-    "T": Param(int, None, "tolerance threshold of both types (default 3)"),
-    "T_A": Param(int, None, "the A agents' threshold"),
-    "T_B": Param(int, None, "the B agents' threshold"),
-    "share": Param(float, None, "tolerated unlike share (instead of a count threshold)"),
-    "share_B": Param(float, None, "the B agents' tolerated share"),
-    "strict": Param(bool, None, "unlike < T (true) or <= T (false)"),
-    "temperature": Param(float, None, "logit moves at this temperature"),
-    "compare": Param(str, None, "logit moves: 'tolerance' (default) or 'origin'"),
-    "push": Param(bool, False, "only unhappy agents leave"),
-    "phi": Param(float, 0.5, "fraction of agents that are A"),
-}
-
-
 def _wellmixed_model(p: dict[str, Any]) -> Any:
     from .. import rules
     from ..wellmixed import WellMixed
@@ -81,10 +109,7 @@ def _wellmixed_model(p: dict[str, Any]) -> Any:
 
 
 def _wellmixed_check(p: dict[str, Any]) -> None:
-    from ..validation import check_rho
-
-    _wellmixed_model(p)
-    check_rho(p["rho"])
+    _wellmixed_model(p)  # what only the model knows (T against K, the rule's options together)
 
 
 def wellmixed_meanfield(params: dict[str, Any], seed: int | None, *,
@@ -113,10 +138,7 @@ def wellmixed_meanfield(params: dict[str, Any], seed: int | None, *,
 
 register_kind(
     "wellmixed.meanfield", wellmixed_meanfield, stochastic=False, takes_times=True,
-    params={"K": Param(int, 9), **_RULE_PARAMS, "rho": Param(float),
-            "t_max": Param(float, None, "None: to equilibrium"),
-            "method": Param(str, "adaptive"), "dt": Param(float, 0.01),
-            "initial": Param(str, "well-mixed")},
+    params=_wellmixed_meanfield_params,
     check=_wellmixed_check,
     description="Model A mean field, eq. (2): x_inf, outcome, t_settle, R; series x(t)",
 )
@@ -147,22 +169,10 @@ def wellmixed_simulate(params: dict[str, Any], seed: int | None, *,
     return {"scalars": scalars, "series": {"t": ds["t"].values, "x": x}}
 
 
-def _wellmixed_sim_check(p: dict[str, Any]) -> None:
-    from ..errors import SchellingError
-
-    _wellmixed_check(p)
-    if p["N"] < 1:
-        raise SchellingError(f"N (the number of patches) must be positive; got N={p['N']}")
-    if not p["t_max"] > 0:
-        raise SchellingError(f"t_max must be positive; got t_max={p['t_max']}")
-
-
 register_kind(
     "wellmixed.simulate", wellmixed_simulate, stochastic=True, takes_times=True,
-    params={"K": Param(int, 9), **_RULE_PARAMS, "N": Param(int), "rho": Param(float),
-            "t_max": Param(float), "engine": Param(str, "rejection-free"),
-            "record_every": Param(float, None), "jam_threshold": Param(float, 0.25)},
-    check=_wellmixed_sim_check,
+    params=_wellmixed_simulate_params,
+    check=_wellmixed_check,
     description="Model A simulation (one replicate per task): x_final, unjamming_time; "
                 "series x(t)",
 )
@@ -185,10 +195,7 @@ def _lattice(p: dict[str, Any]) -> Any:
 
 
 def _lattice_check(p: dict[str, Any]) -> None:
-    from ..validation import check_rho
-
-    _lattice(p)
-    check_rho(p["rho"])
+    _lattice(p)  # what only the model knows (T against the preset and the neighbourhood)
 
 
 def lattice_simulate(params: dict[str, Any], seed: int | None) -> dict[str, Any]:
@@ -210,14 +217,7 @@ def lattice_simulate(params: dict[str, Any], seed: int | None) -> dict[str, Any]
 
 register_kind(
     "lattice.simulate", lattice_simulate, stochastic=True,
-    params={"L": Param(int), "T": Param(Number, None), "rule": Param(str, "twin"),
-            "boundary": Param(str, "periodic"), "neighbourhood": Param(str, "moore"),
-            "radius": Param(int, 1), "wanted_share": Param(float, None),
-            "wanted_count": Param(int, None), "rho": Param(float), "t_max": Param(float),
-            "record_every": Param(float, None), "s_every": Param(float, None),
-            "schedule": Param(str, None), "T_A": Param(int, None), "T_B": Param(int, None),
-            "share": Param(float, None), "temperature": Param(float, None),
-            "push": Param(bool, False), "phi": Param(float, None)},
+    params=_lattice_simulate_params,
     check=_lattice_check,
     description="lattice model simulation (one replicate per task): x, s, unhappy at t_max; "
                 "their series",
@@ -229,12 +229,10 @@ register_kind(
 
 def _ring_check(p: dict[str, Any]) -> None:
     from ..ring import Ring
-    from ..validation import check_rho
 
     ring = Ring(p["N"], p["tau"], p["kappa"])
     if "K" in p:
-        ring.check_K(p["K"])
-    check_rho(p["rho"])
+        ring.check_K(p["K"])  # T = tau K must hold an agent
 
 
 def ring_simulate(params: dict[str, Any], seed: int | None) -> dict[str, Any]:
@@ -252,8 +250,8 @@ def ring_simulate(params: dict[str, Any], seed: int | None) -> dict[str, Any]:
 
 register_kind(
     "ring.simulate", ring_simulate, stochastic=True,
-    params={"N": Param(int), "tau": Param(float), "kappa": Param(float), "K": Param(int),
-            "rho": Param(float), "t_max": Param(float, 16.0), "dt": Param(float, None)},
+    params=lambda: _ring_params_of("N", "tau", "kappa", "K", "rho", "t_max", "dt",
+                                   required=("N",)),
     check=_ring_check,
     description="Model B simulation (one replicate per task): <|zeta|> at t_max; its series",
 )
@@ -282,9 +280,8 @@ def ring_meanfield(params: dict[str, Any], seed: int | None, *,
 
 register_kind(
     "ring.meanfield", ring_meanfield, stochastic=False, takes_times=True,
-    params={"N": Param(int), "tau": Param(float), "kappa": Param(float), "rho": Param(float),
-            "t_max": Param(float), "epsilon": Param(float, 1e-3), "dt": Param(float, None),
-            "method": Param(str, "DOP853")},
+    params=lambda: _ring_params_of("N", "tau", "kappa", "rho", "t_max", "epsilon", "dt",
+                                   "method", required=("N", "t_max")),
     check=_ring_check,
     description="Model B mean field, eq. (5), from an alternating perturbation: <|zeta|> at "
                 "t_max, the linear rate of eq. (6); series <|zeta|>(t)",
