@@ -213,3 +213,21 @@ def test_the_jamming_threshold_is_written_once():
     lower = _option(_subparser("unjamming"), "--lower")
     assert jam.default is lower.default is wellmixed_params.JAM_THRESHOLD
     assert get_kind("wellmixed.simulate").params["jam_threshold"].default == 0.25
+
+
+# ---- the colours ------------------------------------------------------------------------------
+def test_the_agents_colours_are_defined_once():
+    from schelling import colours
+    from schelling.figures import _style
+    from schelling.lattice import plotting
+
+    assert plotting.COLOURS[1:] == (colours.A, colours.B)
+    assert (_style.A_COLOUR, _style.B_COLOUR) == (colours.A, colours.B)
+    for model in schema.schema_json().values():  # what the page colours and styles itself with
+        assert model["colours"] == colours.to_json()
+    # nowhere else is either colour written: not in Python, not in the page's script or style
+    written = [(str(path.relative_to(SRC)), hexcode)
+               for path in SRC.rglob("*") if path.suffix in (".py", ".js", ".css", ".html")
+               for hexcode in (colours.A, colours.B)
+               if hexcode.lower() in path.read_text().lower()]
+    assert written == [("colours.py", colours.A), ("colours.py", colours.B)]

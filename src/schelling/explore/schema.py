@@ -249,7 +249,7 @@ def control(decl: Parameter, *, name: str | None = None, label: str | None = Non
 VACANT, COLOUR_A, COLOUR_B = _colours.VACANT, _colours.A, _colours.B
 UNHAPPY_A, UNHAPPY_B = _colours.UNHAPPY_A, _colours.UNHAPPY_B
 THEORY = _colours.THEORY
-SERIES = ("#c0392b", "#1f618d", "#7d3c98", "#117a65")
+SERIES = (_colours.A, "#1f618d", "#7d3c98", "#117a65")  # the first: as the A agents
 
 _SEED_HELP = ("the run is a function of the seed and the parameters: the same seed gives the "
               "same run here, in Python and on the command line")
