@@ -58,8 +58,9 @@ def _assignments(items: list[str] | None, option: str, grid: bool) -> dict[str, 
 
 
 def _spec(args: argparse.Namespace):
-    from ..studies import kinds  # noqa: F401  (registers the studies' sweep kinds)
+    from ..studies import register_kinds
     from ..sweep.spec import SweepSpec, parse_toml, read_sweep_file, spec_from_options
+    register_kinds()  # the studies' sweep kinds
 
     overrides = {
         "kind": args.kind,
@@ -103,24 +104,27 @@ def _run(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
 
 
 def _status(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
-    from ..studies import kinds  # noqa: F401  (registers the studies' sweep kinds)
+    from ..studies import register_kinds
     from ..sweep import status
+    register_kinds()  # the studies' sweep kinds
 
     result = status(args.directory)
     return result.summary(), result.to_dict()
 
 
 def _collect(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
-    from ..studies import kinds  # noqa: F401  (registers the studies' sweep kinds)
+    from ..studies import register_kinds
     from ..sweep import collect
+    register_kinds()  # the studies' sweep kinds
 
     result = collect(args.directory, format=args.format)
     return result.summary(), result.to_dict()
 
 
 def _kinds(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
-    from ..studies import kinds  # noqa: F401  (registers the studies' sweep kinds)
+    from ..studies import register_kinds
     from ..sweep.tasks import REQUIRED, kinds
+    register_kinds()  # the studies' sweep kinds
 
     lines = []
     payload = {}
