@@ -15,9 +15,12 @@ from schelling import rule_options
 from schelling.cli import build_parser, main
 from schelling.errors import SchellingError
 from schelling.explore import schema
+from schelling.studies import register_kinds
 from schelling.sweep import get_kind
 from schelling.sweep.spec import SweepSpec
 from schelling.wellmixed import params as wellmixed_params
+
+register_kinds()  # the study kinds (wellmixed.unjamming) are declared from the models too
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "schelling"
 

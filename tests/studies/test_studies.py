@@ -5,6 +5,7 @@ start with the sweep registry alone find them."""
 from __future__ import annotations
 
 import math
+import os
 import subprocess
 import sys
 
@@ -36,7 +37,7 @@ def test_the_sweep_registry_alone_has_no_study_kind():
     code = ("import schelling.sweep.tasks as t; a = 'lattice.regime' in t.kinds(); "
             "import schelling.studies.kinds; print(a, 'lattice.regime' in t.kinds())")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True, env={"PATH": "/usr/bin:/bin"}).stdout.split()
+                         check=True, env={"PATH": os.environ.get("PATH", "")}).stdout.split()
     assert out == ["False", "True"]
 
 
