@@ -22,6 +22,7 @@ from .errors import SchellingError
 #: import: numba, scipy, xarray, matplotlib).
 _LAZY: dict[str, str] = {
     "figures": ".figures", "rules": ".rules", "sweep": ".sweep",
+    "explore": ".explore",  # the package; called, the notebook explorer
     "Lattice": ".lattice", "LatticeEnsemble": ".lattice",
     "build_report": ".report", "reproduce": ".report",
     "Ensemble": ".results", "load": ".results", "read_provenance": ".results", "save": ".results",
@@ -59,6 +60,7 @@ __all__ = [
     "WellMixedEnsemble",
     "__version__",
     "build_report",
+    "explore",
     "figures",
     "load",
     "read_provenance",

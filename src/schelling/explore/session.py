@@ -102,8 +102,9 @@ class Session:
         self.compute_seconds = 0.0
 
     # ---- lifecycle ----------------------------------------------------------------------
-    async def start(self) -> None:
-        """Greet the page with the schema, set the default model up, start the loop."""
+    async def start(self, params: dict[str, Any] | None = None) -> None:
+        """Greet the page with the schema, set the default model up (with ``params``, the
+        page's controls otherwise at their defaults), start the loop."""
         from .. import __version__
 
         await self._text({"type": "schema", "models": schema_json(),
@@ -111,8 +112,14 @@ class Session:
                           "limits": {"speed_min": protocol.SPEED_MIN,
                                      "speed_max": protocol.SPEED_MAX,
                                      "step_max": protocol.STEP_MAX}})
-        await self._setup(self.default_model, {})
+        await self._setup(self.default_model, params or {})
         self._task = asyncio.create_task(self._loop())
+
+    def redraw(self) -> None:
+        """Send the next picture whole, as soon as the loop looks (a page opened again)."""
+        self._shown = None
+        self.acked = self._dirty = True
+        self._wake.set()
 
     async def close(self) -> None:
         """The tab is gone: stop the loop and let the run go."""

@@ -428,6 +428,13 @@ class Lattice:
 
         return simulate(self, rho, t_max, **kwargs)
 
+    def explore(self, **params: Any) -> Any:
+        """The live explorer on this model in a notebook cell; ``params`` set its controls
+        (rho, seed, ...). Needs ``pip install 'schelling[notebook]'``."""
+        from .._hooks import explore  # the explorer registers itself there (no upward import)
+
+        return explore(self, **params)
+
 
 def lattice_from_options(L: int, *, rule: str = "twin", T: float | None = None,
                          T_A: int | None = None, T_B: int | None = None,

@@ -188,3 +188,10 @@ class Ring:
         from .stochastic import simulate
 
         return simulate(self, K, rho, t_max, replicates, seed, **kwargs)
+
+    def explore(self, **params: Any) -> Any:
+        """The live explorer on this model in a notebook cell; ``params`` set its controls
+        (K, rho, t_max, seed, ...). Needs ``pip install 'schelling[notebook]'``."""
+        from .._hooks import explore  # the explorer registers itself there (no upward import)
+
+        return explore(self, **params)

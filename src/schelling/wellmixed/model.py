@@ -219,3 +219,10 @@ class WellMixed:
         from .unjamming import unjamming
 
         return unjamming(self, N, rho, t_max, replicates, seed, **kwargs)
+
+    def explore(self, **params: Any) -> Any:
+        """The live explorer on this model in a notebook cell; ``params`` set its controls
+        (N, rho, seed, ...). Needs ``pip install 'schelling[notebook]'``."""
+        from .._hooks import explore  # the explorer registers itself there (no upward import)
+
+        return explore(self, **params)

@@ -43,7 +43,8 @@ function connect() {
 }
 
 function send(obj) {
-  if (app.ws && app.ws.readyState === WebSocket.OPEN) app.ws.send(JSON.stringify(obj));
+  if (app.transport) app.transport.send(JSON.stringify(obj));
+  else if (app.ws && app.ws.readyState === WebSocket.OPEN) app.ws.send(JSON.stringify(obj));
 }
 
 function onText(msg) {
@@ -609,4 +610,11 @@ function fallbackCopy(text, done) {
 }
 
 wire();
-connect();
+// The transport: a websocket to the explorer's server, unless the code embedding this page (the
+// notebook widget: the kernel is the server) passes its own as `explorerTransport`, an object
+// with open({text, binary, closed}) (text gets each parsed JSON message, binary each
+// ArrayBuffer, closed a reason) and send(text).
+if (typeof explorerTransport === "object") {
+  app.transport = explorerTransport;
+  explorerTransport.open({text: onText, binary: onBinary, closed: (why) => showError(why, true)});
+} else connect();
