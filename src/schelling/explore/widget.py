@@ -53,7 +53,7 @@ TIMEOUT = 120.0
 _WIDGET_CSS = """
 :host { display: block; }
 .explorer-body { container-type: inline-size; background: #fff; }
-@container (max-width: 1100px) { main { grid-template-columns: 300px 1fr; }
+@container (max-width: 1020px) { main { grid-template-columns: 300px 1fr; }
                                  #plots { grid-column: 1 / -1; } }
 @container (max-width: 700px) { main { grid-template-columns: 1fr; } }
 """
