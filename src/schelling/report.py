@@ -124,6 +124,10 @@ class Report:
     figures: dict[str, dict[str, Any]]
     created: str = field(default_factory=lambda: datetime.now(UTC).isoformat(timespec="seconds"))
 
+    def _repr_html_(self) -> str:  # a notebook shows it so
+        from .display import report_html
+        return report_html(self)
+
     def row(self, key: str) -> Row:
         for r in self.rows:
             if r.key == key:
@@ -693,6 +697,10 @@ class Reproduction:
                 "figures": {f.name: asdict(f) for f in self.figures},
                 "report_md": self.report_md, "report_json": self.report_json,
                 "report_html": self.report_html, "report": self.report.to_dict()}
+
+    def _repr_html_(self) -> str:  # a notebook shows it so
+        from .display import reproduction_html
+        return reproduction_html(self)
 
 
 def _write_text(path: Path, text: str) -> None:

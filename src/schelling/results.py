@@ -155,6 +155,10 @@ class Ensemble:
     def __repr__(self) -> str:
         return f"{type(self).__name__}(\n{self.data!r}\n)"
 
+    def _repr_html_(self) -> str:  # a notebook shows it so
+        from .display import ensemble_html
+        return ensemble_html(self)
+
 
 class InterfaceEnsemble(Ensemble):
     """An :class:`Ensemble` recording the interface density ``x`` (replicate, t)."""

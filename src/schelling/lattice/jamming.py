@@ -107,6 +107,10 @@ class JammingPoint:
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
 
+    def _repr_html_(self) -> str:  # a notebook shows it so
+        from ..display import lattice_jamming_point_html
+        return lattice_jamming_point_html(self)
+
 
 def _logistic_nll(params: np.ndarray, rho: np.ndarray, k: np.ndarray, n: np.ndarray
                   ) -> float:

@@ -169,6 +169,14 @@ class RingTrajectory:
                              engine=f"meanfield-eq5-{self.method}"),
         )
 
+    def _repr_html_(self) -> str:  # a notebook shows it so
+        from ..display import ring_trajectory_html
+        return ring_trajectory_html(self)
+
+    def __repr__(self) -> str:  # short: the arrays are in to_xarray()
+        from ..display import short_repr
+        return short_repr(self, ('ring', 'rho', 'method'))
+
 
 def integrate(ring: Ring, alpha0: Any, beta0: Any, t_max: float, *, dt: float | None = None,
               t_eval: Any = None, method: str = "DOP853", rtol: float = 1e-10,

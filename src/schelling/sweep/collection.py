@@ -71,6 +71,10 @@ class Collection:
                 "columns": list(self.table.columns), "dims": dict(self.dataset.sizes),
                 "total": self.total, "done": self.done, "failed": self.failed}
 
+    def _repr_html_(self) -> str:  # a notebook shows it so
+        from ..display import collection_html
+        return collection_html(self)
+
 
 def _versions() -> dict[str, str]:
     import dask

@@ -471,6 +471,10 @@ class SweepStatus:
                           "error": f.error} for f in self.failures],
         }
 
+    def _repr_html_(self) -> str:  # a notebook shows it so
+        from ..display import sweep_status_html
+        return sweep_status_html(self)
+
     def summary(self) -> str:
         seed = "deterministic" if self.seed is None else f"seed {self.seed}"
         lines = [f"sweep {self.directory}: {self.kind}, {seed}",

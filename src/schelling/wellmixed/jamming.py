@@ -139,6 +139,10 @@ class JammingPoint:
         d["eigenvalue_estimate"] = self.eigenvalue_estimate
         return d
 
+    def _repr_html_(self) -> str:  # a notebook shows it so
+        from ..display import jamming_point_html
+        return jamming_point_html(self)
+
 
 def _scan_bracket(model: WellMixed, choice: IntegratorChoice, on_run: Callable[[], None]
                   ) -> tuple[_Bracket | None, str]:

@@ -627,6 +627,14 @@ class Trajectory:
     def save(self, path: str) -> None:
         save(self.to_xarray(), path)
 
+    def _repr_html_(self) -> str:  # a notebook shows it so
+        from ..display import trajectory_html
+        return trajectory_html(self)
+
+    def __repr__(self) -> str:  # short: the arrays are in to_xarray()
+        from ..display import short_repr
+        return short_repr(self, ('model', 'rho', 'method', 'outcome', 'x_inf', 't_end'))
+
 
 def _settled(model: WellMixed, F: np.ndarray, rate_norm: float, plateau: bool = False,
              early: bool = False, criterion: SettlingCriterion = DEFAULT_SETTLING

@@ -437,6 +437,10 @@ class CityFate:
     def unjammed(self) -> bool:
         return self.status == "unjammed"
 
+    def _repr_html_(self) -> str:  # a notebook shows it so
+        from ..display import city_fate_html
+        return city_fate_html(self)
+
 
 def _segment_length(N: int, record_every: float) -> float:
     """Length of the stretches a city is simulated in, a whole number of records.
@@ -694,6 +698,10 @@ class UnjammingResult(Ensemble):
         if "predicted" in self.data:
             out["agreement"] = self.agreement()
         return out
+
+    def _repr_html_(self) -> str:  # a notebook shows it so
+        from ..display import unjamming_html
+        return unjamming_html(self)
 
 
 def check_city_inputs(model: WellMixed, N: Any, rho: Any, t_max: Any, replicates: Any
