@@ -381,7 +381,9 @@ if anywidget is not None:
         def wait(self, t: float | None = None, timeout: float = 60.0) -> None:
             """Block until the run reaches time ``t`` (then pause), or until it stops by
             itself (the end of a Model B run, a frozen city); a SchellingError after
-            ``timeout`` seconds."""
+            ``timeout`` seconds. The run plays in ticks, so it pauses at the first tick past
+            ``t`` (at full speed a tick is 1/40 s of simulation); :meth:`step` runs an exact
+            time."""
             end = time.monotonic() + timeout
             while self.playing and (t is None or self._session.run.t < t):
                 if time.monotonic() > end:
