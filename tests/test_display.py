@@ -146,7 +146,7 @@ def test_records_without_curves_render_with_escaped_text():
     html = report._repr_html_()
     assert_inert(html)
     assert "fig2: 11" in rows_of(html)["seed"] and "1 rows agree" in html
-    rep = Reproduction(out="/tmp/x", figures=[], report=report, report_md="", report_json="",
+    rep = Reproduction(out="reproduced", figures=[], report=report, report_md="", report_json="",
                        report_html="", seconds=1.5)
     assert "Reproduction" in rep._repr_html_()
 
