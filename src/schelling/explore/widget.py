@@ -75,11 +75,6 @@ function render({ model, el }) {
   el.appendChild(host);
   const root = host.attachShadow({ mode: "open" });
   root.innerHTML = `<style>${CSS}</style><div class="explorer-body">${MARKUP}</div>`;
-  // typing in the page's boxes must not reach the notebook's keyboard shortcuts
-  host.addEventListener("keydown", (ev) => {
-    const tag = (ev.composedPath()[0] || {}).tagName || "";
-    if (["INPUT", "SELECT", "TEXTAREA"].includes(tag)) ev.stopPropagation();
-  });
   const timers = [], listeners = [], own = {};
   const real = globalThis.window;
   const doc = {
