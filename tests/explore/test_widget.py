@@ -4,6 +4,7 @@ its messages are the page's protocol, and it says what to install when the extra
 from __future__ import annotations
 
 import ast
+import importlib
 import json
 import re
 import shutil
@@ -48,6 +49,7 @@ def _lattice_run(seed, t_max):
 def test_stepped_from_python_the_widget_runs_the_library_lattice_run(opened):
     w = opened(sg.Lattice(30), rho=0.25, seed=7)
     assert w.params["seed"] == 7 and w.model == "lattice"
+    assert repr(w) == "ExplorerWidget(lattice, t=0, seed=7, playing=False)"
     for t in (1, 1, 1, 2.5):
         w.step(t)
     got = w.series
@@ -219,6 +221,8 @@ def test_without_the_extra_explore_says_what_to_install(monkeypatch):
 
 def test_the_models_reach_the_explorer_through_the_hook_not_an_import():
     assert _hooks.explore_hook is widget.explore
+    # sg.explore is the explorer's package, and called it opens the widget
+    assert sg.explore is importlib.import_module("schelling.explore") and callable(sg.explore)
     for facade in ("lattice/model.py", "wellmixed/model.py", "ring/model.py"):
         tree = ast.parse((SRC / facade).read_text())
         names = [n.module or "" for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)]

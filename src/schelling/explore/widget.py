@@ -399,6 +399,14 @@ if anywidget is not None:
             with the provenance in its attributes (what the netCDF export holds)."""
             return _call(self._dataset())
 
+        def __repr__(self) -> str:
+            session = self.__dict__.get("_session")
+            run = session.run if session is not None else None
+            if run is None:
+                return "ExplorerWidget(closed)"
+            return (f"ExplorerWidget({run.model}, t={run.t:g}, seed={run.seed}, "
+                    f"playing={session.playing})")
+
         def close(self) -> None:
             """Stop the run and close the widget."""
             session = self.__dict__.get("_session")
