@@ -11,6 +11,7 @@ from __future__ import annotations
 import importlib.util
 import json
 import os
+import re
 import secrets
 import socket
 import subprocess
@@ -159,6 +160,13 @@ def test_the_widget_plays_in_jupyterlab_and_follows_python(lab, artifacts):
             assert float(explorer.locator("#t").inner_text()) > 0
             moved = int(np.any(_city(page) != before, axis=2).sum())
             assert moved > 100, f"the city changed in only {moved} sites"
+            with page.expect_download() as info:  # the exports travel over the kernel too
+                explorer.locator("button[data-export=csv]").click()
+            download = info.value
+            assert re.fullmatch(r"schelling-lattice-seed1-t[0-9.]+\.csv",
+                                download.suggested_filename)
+            lines = Path(download.path()).read_text().splitlines()
+            assert "t,x,s,unhappy,accepted,w_A,w_B" in lines
             page.wait_for_timeout(300)  # the plots are redrawn within 0.1 s of the last frame
             playing = artifacts / "explorer-jupyterlab-played.png"
             explorer.locator("header").scroll_into_view_if_needed()
