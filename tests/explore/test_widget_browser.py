@@ -185,6 +185,9 @@ def test_the_widget_plays_in_jupyterlab_and_follows_python(lab, artifacts):
             lut = np.array([[int(c[i:i + 2], 16) for i in (1, 3, 5)] for c in PALETTE], np.uint8)
             start = LatticeStepper(Lattice(60), 0.3, seed=11).grid
             np.testing.assert_array_equal(_city(page), lut[start])
+            explorer.locator("header").scroll_into_view_if_needed()
+            path = artifacts / "explorer-jupyterlab.png"
+            page.screenshot(path=str(path))
             # typing in the page's boxes is the page's: no notebook shortcut fires ("a" in
             # command mode inserts a cell above), and Enter sets up, as on the page
             cells = page.locator(".jp-Notebook .jp-Cell").count()
@@ -196,9 +199,6 @@ def test_the_widget_plays_in_jupyterlab_and_follows_python(lab, artifacts):
             box.press("Enter")
             page.wait_for_function(f"{HOST}.explorer.lastFrame.width === 80", timeout=20000)
             assert page.locator(".jp-Notebook .jp-Cell").count() == cells
-            page.locator(".jp-Notebook .jp-Cell").nth(1).scroll_into_view_if_needed()
-            path = artifacts / "explorer-jupyterlab.png"
-            page.screenshot(path=str(path))
             assert path.stat().st_size > 20_000 and playing.stat().st_size > 20_000
             assert not errors, f"the page raised: {errors}"
         finally:
