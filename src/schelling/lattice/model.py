@@ -163,6 +163,13 @@ class Lattice(LatticeParams):
 
         return simulate(self, rho, t_max, **kwargs)
 
+    def explore(self, **params: Any) -> Any:
+        """The live explorer on this model in a notebook cell; ``params`` set its controls
+        (rho, seed, ...). Needs ``pip install 'schelling[notebook]'``."""
+        from .._hooks import explore  # the explorer registers itself there (no upward import)
+
+        return explore(self, **params)
+
 
 LatticeEnsemble.model_class = Lattice  # ens.lattice is a Lattice, with its methods
 

@@ -23,6 +23,10 @@ class Report:
     figures: dict[str, dict[str, Any]]
     created: str = field(default_factory=lambda: datetime.now(UTC).isoformat(timespec="seconds"))
 
+    def _repr_html_(self) -> str:  # a notebook shows it so
+        from ..display import report_html
+        return report_html(self)
+
     def row(self, key: str) -> Row:
         for r in self.rows:
             if r.key == key:

@@ -51,6 +51,10 @@ class Reproduction:
     report_html: str
     seconds: float
 
+    def _repr_html_(self) -> str:  # a notebook shows it so
+        from ..display import reproduction_html
+        return reproduction_html(self)
+
     def to_dict(self) -> dict[str, Any]:
         return {"out": self.out, "seconds": self.seconds,
                 "figures": {f.name: asdict(f) for f in self.figures},

@@ -113,5 +113,12 @@ class Ring(RingParams):
 
         return simulate(self, K, rho, t_max, replicates, seed, **kwargs)
 
+    def explore(self, **params: Any) -> Any:
+        """The live explorer on this model in a notebook cell; ``params`` set its controls
+        (K, rho, t_max, seed, ...). Needs ``pip install 'schelling[notebook]'``."""
+        from .._hooks import explore  # the explorer registers itself there (no upward import)
+
+        return explore(self, **params)
+
 
 RingEnsemble.model_class = Ring  # ens.ring is a Ring, with its methods
