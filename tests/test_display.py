@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import xarray as xr
-from schelling.lattice.jamming import JammingPoint as LatticeJammingPoint
+from schelling.studies.lattice_jamming import JammingPoint as LatticeJammingPoint
 
 import schelling as sg
 from schelling import display
