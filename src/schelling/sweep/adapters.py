@@ -185,7 +185,7 @@ def wellmixed_unjamming(params: dict[str, Any], seed: int | None) -> dict[str, A
     criterion = UnjammingCriterion(p["lower"], p["upper"], p["settled"])
     fate = follow_city(model, p["N"], p["rho"], p["t_max"], seed=seed, criterion=criterion,
                        record_every=p["record_every"], predict=p["predict"],
-                       predict_limit=p["predict_limit"])
+                       predict_limit=p["predict_limit"], engine=p["engine"])
     return {"scalars": fate_scalars(fate)}
 
 
@@ -195,6 +195,11 @@ def _wellmixed_unjamming_check(p: dict[str, Any]) -> None:
 
     check_city_inputs(WellMixed(p["K"], p["T"]), p["N"], p["rho"], p["t_max"], 1)
     UnjammingCriterion(p["lower"], p["upper"], p["settled"])
+    from ..errors import SchellingError
+    from ..wellmixed.stochastic import ENGINES
+
+    if p["engine"] not in ENGINES:
+        raise SchellingError(f"engine must be one of {', '.join(ENGINES)}; got {p['engine']!r}")
 
 
 register_kind(
@@ -202,7 +207,8 @@ register_kind(
     params={"K": Param(int, 9), "T": Param(int, 3), "N": Param(int), "rho": Param(float),
             "t_max": Param(float), "lower": Param(float, 0.25), "upper": Param(float, 0.40),
             "settled": Param(float, 0.10), "record_every": Param(float, None),
-            "predict": Param(bool, True), "predict_limit": Param(float, 1e6)},
+            "predict": Param(bool, True), "predict_limit": Param(float, 1e6),
+            "engine": Param(str, "auto")},
     check=_wellmixed_unjamming_check,
     description="Model A, one city near rho_c (one replicate per task): status (unjammed/"
                 "absorbed/jammed), unjamming_time, absorption_time, eq. (2) verdict of its start",

@@ -485,19 +485,20 @@ def follow_city(model: WellMixed, N: int, rho: float, t_max: float, *, seed: int
                 replicate: int = 0, criterion: UnjammingCriterion = DEFAULT_CRITERION,
                 record_every: float | None = None, predict: bool = True,
                 predict_limit: float = DEFAULT_PREDICT_LIMIT,
-                segment: float | None = None) -> CityFate:
+                segment: float | None = None, engine: str = "auto") -> CityFate:
     """Follow replicate ``replicate`` of a random city (N patches, vacancy density rho) until
     it is absorbed, or has unjammed and x < ``criterion.settled``, or until t_max.
 
     The city and its first stretch are replicate ``replicate`` of
-    ``simulate(model, N=N, rho=rho, seed=seed, ...)`` (the default engine, auto); stretch
+    ``simulate(model, N=N, rho=rho, seed=seed, engine=engine, ...)``; stretch
     k >= 1 continues from the counts with seed ``SeedSequence(seed, spawn_key=(replicate,
     k))``. x is recorded every ``record_every`` (default t_max/1000); the engine's exact
     first crossing of ``criterion.lower`` in each stretch refines the unjamming time
     (:func:`schmitt_unjamming_time`). The absorption time is the first record at which no
     move is possible (:func:`movable`). ``segment``: the length of the stretches (default:
     chosen for speed, see :func:`_segment_length`); it changes the random numbers, never the
-    law of the process.
+    law of the process. ``engine``: :func:`~schelling.wellmixed.stochastic.simulate`'s engine
+    (every engine runs the same process, but each draws its own cities from one seed).
     """
     from .stochastic import simulate
 
@@ -538,7 +539,7 @@ def follow_city(model: WellMixed, N: int, rho: float, t_max: float, *, seed: int
         local_t = (step_of[start:stop + 1] - s0) / N
         local_t_max = float(local_t[-1])
         common = {"t_max": local_t_max, "t_eval": local_t, "jam_threshold": criterion.lower,
-                  "record_counts": True, "progress": False}
+                  "record_counts": True, "progress": False, "engine": engine}
         if stretch == 0:
             ens = simulate(model, N=N, rho=rho, seed=seed, replicate_ids=[replicate], **common)
         else:

@@ -1,0 +1,1 @@
+"""Studies: declared grids of sweeps and the analyses that turn their stored results into tables."""
