@@ -87,12 +87,12 @@ def _line(delta: float, N_min: float, N_max: float, planned: Sequence[int]) -> l
 #: The full grid: three distances below rho_c, each over a factor 32 in N (1.5 decades),
 #: 7 sizes each. Cities per point: planned (from the probit law of docs/finite-cities.md,
 #: w = 0.105 and midpoint 0.17 N^(-2/3) in rho) to expect at least ~15 cities that unjam
-#: where P_unjam > 1e-3, between 3000 and 12000 per point. The plan sets only the counts;
+#: where P_unjam > 2e-3, between 3000 and 8000 per point. The plan sets only the counts;
 #: the analysis never uses it.
 FULL: tuple[Point, ...] = (
-    *_line(-0.006, 100, 3200, (3000, 3000, 3000, 3000, 3000, 7000, 12000)),
-    *_line(-0.004, 200, 6400, (3000, 3000, 3000, 3000, 3000, 4000, 12000)),
-    *_line(-0.0025, 500, 16500, (3000, 3000, 3000, 3000, 3000, 4000, 12000)),
+    *_line(-0.006, 100, 3200, (3000, 3000, 3000, 3000, 3000, 7000, 8000)),
+    *_line(-0.004, 200, 6400, (3000, 3000, 3000, 3000, 3000, 4000, 8000)),
+    *_line(-0.0025, 500, 17500, (3000, 3000, 3000, 3000, 3000, 4000, 8000)),
 )
 #: A small grid with the same structure (under two minutes on two cores).
 QUICK: tuple[Point, ...] = (
@@ -234,3 +234,383 @@ def load_summary(path: str | Path) -> dict[str, Any]:
     if "points" not in data:
         raise SchellingError(f"{path} is not an activation summary (no 'points')")
     return data
+
+
+# ----------------------------------------------------------------------------------------
+# the two laws
+# ----------------------------------------------------------------------------------------
+#: the midpoint of the transition moves like N^(-2/3) in rho, so like N^(-1/6) in u
+MIDPOINT_POWER = -1.0 / 6.0
+
+
+def p_activation(theta: Sequence[float], N: np.ndarray) -> np.ndarray:
+    """Activation at one delta: ``P = A exp(-c N)``, ``theta = (ln A, c)`` (c per 1000
+    patches), capped just below 1."""
+    lnA, c = theta
+    return np.exp(np.minimum(lnA - c * np.asarray(N, dtype=float) / 1000.0, -1e-12))
+
+
+def _tail_z(theta: Sequence[float], delta: np.ndarray, N: np.ndarray) -> np.ndarray:
+    w, a = theta
+    N = np.asarray(N, dtype=float)
+    return (np.asarray(delta, dtype=float) * np.sqrt(N) - a * N ** MIDPOINT_POWER) / w
+
+
+def p_tail(theta: Sequence[float], delta: np.ndarray, N: np.ndarray) -> np.ndarray:
+    """The Gaussian tail of the transition: ``P = Phi((delta N^(1/2) - a N^(-1/6)) / w)``,
+    ``theta = (w, a)`` shared by every delta (delta: the realised rho_eff - rho_c)."""
+    from scipy.special import ndtr
+
+    return ndtr(_tail_z(theta, delta, N))
+
+
+def _nll(k: np.ndarray, n: np.ndarray, logp: np.ndarray, logq: np.ndarray) -> float:
+    """Binomial negative log-likelihood (without the constant ln C(n, k))."""
+    return float(-np.sum(k * logp + (n - k) * logq))
+
+
+def _nll_saturated(k: np.ndarray, n: np.ndarray) -> float:
+    p = k / n
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return _nll(k, n, np.where(k > 0, np.log(p), 0.0), np.where(k < n, np.log1p(-p), 0.0))
+
+
+@dataclass(frozen=True)
+class Fit:
+    """A maximum-likelihood fit: parameter values and Fisher standard errors, the negative
+    log-likelihood, the fitted probabilities, and its goodness of fit (deviance G^2 against
+    the saturated model, Pearson chi^2, degrees of freedom, asymptotic p-values)."""
+
+    model: str
+    names: tuple[str, ...]
+    values: np.ndarray
+    errors: np.ndarray
+    nll: float
+    p: np.ndarray
+    deviance: float
+    pearson: float
+    dof: int
+
+    @property
+    def n_params(self) -> int:
+        return len(self.values)
+
+    @property
+    def aic(self) -> float:
+        return 2.0 * self.nll + 2.0 * self.n_params
+
+    def gof_p(self, which: str = "deviance") -> float:
+        from scipy.stats import chi2
+
+        x = self.deviance if which == "deviance" else self.pearson
+        return float(chi2.sf(x, self.dof)) if self.dof > 0 else math.nan
+
+
+def _binomial_nll(k: np.ndarray, n: np.ndarray, p: np.ndarray) -> float:
+    p = np.clip(p, 1e-300, 1.0 - 1e-16)
+    return _nll(k, n, np.log(p), np.log1p(-p))
+
+
+def _score_fit(model: Any, theta0: Sequence[float], k: np.ndarray, n: np.ndarray,
+               valid: Any = None) -> np.ndarray:
+    """Maximise the binomial likelihood of ``p, dp/dtheta = model(theta)`` by Fisher scoring
+    (Newton's method with the expected information), halving a step until the likelihood
+    rises; Nelder-Mead from the end point if scoring stalls."""
+    theta = np.asarray(theta0, dtype=float)
+    ok = (lambda th: True) if valid is None else valid
+    p, grad = model(theta)
+    f = _binomial_nll(k, n, p)
+    for _ in range(200):
+        weight = n / np.clip(p * (1.0 - p), 1e-300, None)
+        score = grad.T @ ((k - n * p) / np.clip(p * (1.0 - p), 1e-300, None))
+        info = (grad * weight[:, None]).T @ grad
+        try:
+            step = np.linalg.solve(info, score)
+        except np.linalg.LinAlgError:
+            break
+        for _halving in range(40):
+            trial = theta + step
+            if ok(trial):
+                p_t, g_t = model(trial)
+                f_t = _binomial_nll(k, n, p_t)
+                if f_t <= f:
+                    break
+            step = step / 2.0
+        else:
+            break
+        converged = f - f_t < 1e-11 and np.all(np.abs(step) < 1e-9 * (1 + np.abs(theta)))
+        theta, p, grad, f = trial, p_t, g_t, f_t
+        if converged:
+            return theta
+    from scipy.optimize import minimize
+
+    def nll(th: np.ndarray) -> float:
+        return _binomial_nll(k, n, model(th)[0]) if ok(th) else math.inf
+
+    res = minimize(nll, theta, method="Nelder-Mead",
+                   options={"xatol": 1e-10, "fatol": 1e-12, "maxiter": 20000})
+    return res.x if res.fun <= f else theta
+
+
+def _fisher_errors(grad: np.ndarray, p: np.ndarray, n: np.ndarray) -> np.ndarray:
+    """Standard errors from the expected Fisher information of binomial counts,
+    I = sum_i n_i / (p_i (1 - p_i)) dp_i/dtheta dp_i/dtheta^T (grad: points x params)."""
+    weight = n / np.clip(p * (1.0 - p), 1e-300, None)
+    info = (grad * weight[:, None]).T @ grad
+    try:
+        cov = np.linalg.inv(info)
+    except np.linalg.LinAlgError:
+        return np.full(grad.shape[1], math.nan)
+    return np.sqrt(np.clip(np.diag(cov), 0.0, None))
+
+
+def _gof(k: np.ndarray, n: np.ndarray, p: np.ndarray, nll: float) -> tuple[float, float]:
+    expected = n * p
+    pearson = float(np.sum((k - expected) ** 2 / np.clip(expected * (1 - p), 1e-300, None)))
+    return 2.0 * (nll - _nll_saturated(k, n)), pearson
+
+
+def fit_activation(groups: np.ndarray, N: np.ndarray, k: np.ndarray, n: np.ndarray) -> Fit:
+    """Maximum-likelihood fit of ``P = A_g exp(-c_g N)``, A and c free in every group g (one
+    group per delta). Parameters ``lnA[g]``, ``c[g]`` (c per 1000 patches), in the order of
+    ``np.unique(groups)``."""
+    groups, N, k, n = (np.asarray(v) for v in (groups, N, k, n))
+    k, n, N = k.astype(float), n.astype(float), N.astype(float)
+    names, values, errors = [], [], []
+    p = np.empty_like(k)
+    for g in np.unique(groups):
+        sel = groups == g
+        Ng, kg, ng = N[sel], k[sel], n[sel]
+        y = np.log((kg + 0.5) / (ng + 1.0))
+        if np.unique(Ng).size > 1:
+            slope, icpt = np.polyfit(Ng / 1000.0, y, 1)
+        else:  # one size: the law is not identified (singular information, NaN errors)
+            slope, icpt = 0.0, float(y.mean())
+
+        def model(th: np.ndarray, Ng: np.ndarray = Ng) -> tuple[np.ndarray, np.ndarray]:
+            pg = p_activation(th, Ng)
+            return pg, np.column_stack([pg, -Ng / 1000.0 * pg])
+
+        th = _score_fit(model, (icpt, -slope), kg, ng)
+        pg, grad = model(th)
+        p[sel] = pg
+        names += [f"lnA[{g:g}]", f"c[{g:g}]"]
+        values += list(th)
+        errors += list(_fisher_errors(grad, pg, ng))
+    logp = np.log(p)
+    nll = _nll(k, n, logp, np.log1p(-p))
+    dev, pearson = _gof(k, n, p, nll)
+    return Fit("activation", tuple(names), np.array(values), np.array(errors), nll, p, dev,
+               pearson, int(k.size - len(values)))
+
+
+def fit_tail(delta: np.ndarray, N: np.ndarray, k: np.ndarray, n: np.ndarray,
+             start: Sequence[float] = (0.105, 0.17)) -> Fit:
+    """Maximum-likelihood fit of ``P = Phi((delta N^(1/2) - a N^(-1/6)) / w)`` with one w and
+    one a for every point (``delta``: each point's realised rho_eff - rho_c)."""
+    from scipy.special import log_ndtr, ndtr
+
+    delta, N, k, n = (np.asarray(v, dtype=float) for v in (delta, N, k, n))
+
+    def model(th: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        z = _tail_z(th, delta, N)
+        phi = np.exp(-0.5 * z * z) / math.sqrt(2.0 * math.pi)
+        return ndtr(z), np.column_stack([-phi * z / th[0], -phi * N ** MIDPOINT_POWER / th[0]])
+
+    th = _score_fit(model, start, k, n, valid=lambda th: th[0] > 0)
+    p, grad = model(th)
+    z = _tail_z(th, delta, N)
+    nll = _nll(k, n, log_ndtr(z), log_ndtr(-z))
+    dev, pearson = _gof(k, n, p, nll)
+    return Fit("Gaussian tail", ("w", "a"), th, _fisher_errors(grad, p, n), nll, p, dev,
+               pearson, int(k.size - 2))
+
+
+def _arrays(points: Sequence[dict[str, Any]]) -> dict[str, np.ndarray]:
+    return {"group": np.array([p["delta"] for p in points], dtype=float),
+            "delta": np.array([p["delta_effective"] for p in points], dtype=float),
+            "N": np.array([p["N"] for p in points], dtype=float),
+            "k": np.array([p["unjammed"] for p in points], dtype=float),
+            "n": np.array([p["cities"] for p in points], dtype=float)}
+
+
+def _fit_both(d: dict[str, np.ndarray], k: np.ndarray) -> tuple[Fit, Fit]:
+    return (fit_activation(d["group"], d["N"], k, d["n"]),
+            fit_tail(d["delta"], d["N"], k, d["n"]))
+
+
+def compare(points: Sequence[dict[str, Any]], *, bootstrap: int = 200,
+            seed: int = 1) -> dict[str, Any]:
+    """Fit both laws to the counts and compare them.
+
+    ``D = nll(activation) - nll(tail)``: positive where the tail describes the counts better;
+    ``delta_aic = AIC(activation) - AIC(tail)`` adds the parameter counts. The laws are not
+    nested, so D is calibrated by parametric bootstrap (Cox's test): counts are drawn
+    ``bootstrap`` times from each fitted law, both laws are refitted, and
+    ``p_if_tail`` = P(D* <= D | the tail is true), ``p_if_activation`` = P(D* >= D | activation
+    is true) (each with the +1 rule). The bootstrap also gives each law's goodness-of-fit
+    p-value from its deviance (``p_gof_boot``), which the asymptotic chi^2 law gives only
+    roughly when expected counts are small.
+    """
+    d = _arrays(points)
+    act, tail = _fit_both(d, d["k"])
+    D = act.nll - tail.nll
+    out: dict[str, Any] = {"activation": act, "tail": tail, "D": D,
+                           "delta_aic": act.aic - tail.aic, "bootstrap": int(bootstrap)}
+    if bootstrap > 0:
+        rng = np.random.default_rng(seed)
+        n = d["n"].astype(np.int64)
+        sims: dict[str, dict[str, list[float]]] = {}
+        for name, truth in (("tail", tail), ("activation", act)):
+            Ds, dev_self = [], []
+            for _ in range(bootstrap):
+                kb = rng.binomial(n, truth.p).astype(float)
+                a_b, t_b = _fit_both(d, kb)
+                Ds.append(a_b.nll - t_b.nll)
+                dev_self.append((t_b if name == "tail" else a_b).deviance)
+            sims[name] = {"D": Ds, "deviance": dev_self}
+        Dt, Da = np.array(sims["tail"]["D"]), np.array(sims["activation"]["D"])
+        out["p_if_tail"] = float((1 + np.sum(Dt <= D)) / (bootstrap + 1))
+        out["p_if_activation"] = float((1 + np.sum(Da >= D)) / (bootstrap + 1))
+        out["p_gof_boot"] = {
+            "tail": float((1 + np.sum(np.array(sims["tail"]["deviance"]) >= tail.deviance))
+                          / (bootstrap + 1)),
+            "activation": float((1 + np.sum(np.array(sims["activation"]["deviance"])
+                                            >= act.deviance)) / (bootstrap + 1))}
+        out["D_if_tail"] = [float(np.percentile(Dt, q)) for q in (2.5, 50, 97.5)]
+        out["D_if_activation"] = [float(np.percentile(Da, q)) for q in (2.5, 50, 97.5)]
+    return out
+
+
+# ----------------------------------------------------------------------------------------
+# from the stored results to tables
+# ----------------------------------------------------------------------------------------
+def _c_power(groups: np.ndarray, c: np.ndarray, se: np.ndarray) -> dict[str, float]:
+    """Weighted least squares ln c = ln kappa + s ln|delta| over the groups (s: how the
+    activation rate's N-coefficient scales with the distance to rho_c)."""
+    ok = np.isfinite(se) & (c > 0) & (se > 0)
+    if ok.sum() < 2:
+        return {"s": math.nan, "s_se": math.nan, "chi2": math.nan, "dof": 0}
+    x, y, sy = np.log(np.abs(groups[ok])), np.log(c[ok]), se[ok] / c[ok]
+    A = np.column_stack([np.ones_like(x), x]) / sy[:, None]
+    coef, *_ = np.linalg.lstsq(A, y / sy, rcond=None)
+    cov = np.linalg.inv(A.T @ A)
+    chi2 = float(np.sum(((y - coef[0] - coef[1] * x) / sy) ** 2))
+    return {"s": float(coef[1]), "s_se": float(math.sqrt(cov[1, 1])), "chi2": chi2,
+            "dof": int(ok.sum() - 2)}
+
+
+def analysis(summary: dict[str, Any], *, bootstrap: int = 200, seed: int = 1
+             ) -> dict[str, Any]:
+    """The tables of the study from its summary (:func:`summarise` or the shipped JSON).
+
+    ``rows``: one dict per (delta, N): the counts, P_unjam with its Wilson interval, both
+    laws' fitted P, the median times. ``fits``: one dict per law: parameters with Fisher errors,
+    deviance and Pearson chi^2 with their degrees of freedom and p-values, AIC.
+    ``comparison``: D, delta AIC and the bootstrap p-values (:func:`compare`). ``c_scaling``:
+    the activation fit's c against |delta|, and the c the fitted tail's own probabilities give
+    under the activation law (what the tail predicts for c over the same sizes)."""
+    from ..wellmixed.unjamming import proportion_ci
+
+    points = summary["points"]
+    if not points:
+        raise SchellingError("the summary holds no point")
+    cmp_ = compare(points, bootstrap=bootstrap, seed=seed)
+    act, tail = cmp_["activation"], cmp_["tail"]
+    rows = []
+    for i, p in enumerate(points):
+        e = proportion_ci(int(p["unjammed"]), int(p["cities"]))
+        rows.append({"delta": p["delta"], "N": p["N"], "delta_effective": p["delta_effective"],
+                     "cities": p["cities"], "unjammed": p["unjammed"],
+                     "absorbed": p["absorbed"], "undecided": p["undecided"],
+                     "p_unjam": e.value, "p_lo": e.lo, "p_hi": e.hi,
+                     "p_activation": float(act.p[i]), "p_tail": float(tail.p[i]),
+                     "median_unjamming_time": p.get("median_unjamming_time"),
+                     "median_absorption_time": p.get("median_absorption_time")})
+    fits = []
+    for f in (act, tail):
+        fits.append({"model": f.model, "params": dict(zip(f.names, f.values.tolist())),
+                     "errors": dict(zip(f.names, f.errors.tolist())), "n_params": f.n_params,
+                     "nll": f.nll, "deviance": f.deviance, "pearson": f.pearson, "dof": f.dof,
+                     "p_deviance": f.gof_p("deviance"), "p_pearson": f.gof_p("pearson"),
+                     "p_deviance_boot": cmp_.get("p_gof_boot", {}).get(
+                         "tail" if f is tail else "activation"),
+                     "aic": f.aic})
+    d = _arrays(points)
+    groups = np.unique(d["group"])
+    c = act.values[1::2]
+    c_se = act.errors[1::2]
+    implied = fit_activation(d["group"], d["N"], d["n"] * tail.p, d["n"]).values[1::2]
+    comparison = {k: v for k, v in cmp_.items() if k not in ("activation", "tail")}
+    return {"rows": rows, "fits": fits, "comparison": comparison,
+            "c_scaling": {"delta": groups.tolist(), "c": c.tolist(), "c_se": c_se.tolist(),
+                          "c_from_tail": implied.tolist(), **_c_power(groups, c, c_se)},
+            "engine": summary.get("engine"), "seed": summary.get("seed"),
+            "schelling_version": summary.get("schelling_version")}
+
+
+def _g(x: float | None, digits: int = 2) -> str:
+    if x is None or (isinstance(x, float) and not math.isfinite(x)):
+        return "-"
+    return f"{x:.{digits}g}"
+
+
+def _pm(value: float, error: float, digits: int) -> str:
+    return f"{value:.{digits}f} ± {error:.{digits}f}"
+
+
+def markdown(result: dict[str, Any]) -> str:
+    """The study's tables in Markdown: the counts and both laws' P per (delta, N), then the
+    fits and their comparison."""
+    lines = ["| ρ − ρ_c | N | cities | unjammed | absorbed | undecided | P_unjam [95%] "
+             "| activation fit | tail fit | median t: unjam / absorbed |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in result["rows"]:
+        lines.append(
+            f"| {r['delta']:g} | {r['N']} | {r['cities']} | {r['unjammed']} | "
+            f"{r['absorbed']} | {r['undecided']} | {_g(r['p_unjam'])} "
+            f"[{_g(r['p_lo'])}, {_g(r['p_hi'])}] | {_g(r['p_activation'])} | "
+            f"{_g(r['p_tail'])} | {_g(r['median_unjamming_time'], 3)} / "
+            f"{_g(r['median_absorption_time'], 3)} |")
+    lines += ["", "| law | parameters (Fisher errors) | deviance G² / dof (p) "
+              "| Pearson χ² / dof (p) | bootstrap p of G² | AIC |", "|---|---|---|---|---|---|"]
+    aic0 = min(f["aic"] for f in result["fits"])
+    for f in result["fits"]:
+        if f["model"] == "activation":
+            groups = sorted({n.split("[")[1].rstrip("]") for n in f["params"]}, key=float)
+            par = "; ".join(
+                f"{g}: c = {_pm(f['params'][f'c[{g}]'], f['errors'][f'c[{g}]'], 2)}, "
+                f"ln A = {_pm(f['params'][f'lnA[{g}]'], f['errors'][f'lnA[{g}]'], 2)}"
+                for g in groups) + " (c per 1000 patches)"
+        else:
+            par = (f"w = {_pm(f['params']['w'], f['errors']['w'], 4)}, "
+                   f"a = {_pm(f['params']['a'], f['errors']['a'], 3)}")
+        boot = f.get("p_deviance_boot")
+        lines.append(f"| {f['model']} ({f['n_params']} parameters) | {par} | "
+                     f"{f['deviance']:.1f} / {f['dof']} ({f['p_deviance']:.2g}) | "
+                     f"{f['pearson']:.1f} / {f['dof']} ({f['p_pearson']:.2g}) | "
+                     f"{_g(boot)} | {f['aic'] - aic0:+.1f} |")
+    c = result["comparison"]
+    lines += ["", f"ΔAIC = AIC(activation) − AIC(tail) = {c['delta_aic']:.1f}; "
+              f"D = ln L(tail) − ln L(activation) = {c['D']:.2f}."]
+    if c.get("bootstrap"):
+        lines.append(
+            f"Parametric bootstrap ({c['bootstrap']} draws from each fitted law): "
+            f"D would be {c['D_if_tail'][1]:.2f} [{c['D_if_tail'][0]:.2f}, "
+            f"{c['D_if_tail'][2]:.2f}] if the tail were true (p = {c['p_if_tail']:.3g} for "
+            f"D this low) and {c['D_if_activation'][1]:.2f} [{c['D_if_activation'][0]:.2f}, "
+            f"{c['D_if_activation'][2]:.2f}] if activation were true (p = "
+            f"{c['p_if_activation']:.3g} for D this high).")
+    s = result["c_scaling"]
+    cs = ", ".join(f"{d:g}: {c_:.3g} ± {e:.2g} (tail: {t:.3g})" for d, c_, e, t in
+                   zip(s["delta"], s["c"], s["c_se"], s["c_from_tail"]))
+    lines.append(f"Activation rate c per 1000 patches by ρ − ρ_c: {cs}; c ∝ |ρ − ρ_c|^s with "
+                 f"s = {s['s']:.2f} ± {s['s_se']:.2f} (χ² = {s['chi2']:.1f} for {s['dof']} "
+                 "dof).")
+    return "\n".join(lines) + "\n"
+
+
+def page_table(root: str | Path = ".") -> str:
+    """The Markdown of the shipped summary (``docs/data/activation.json`` under ``root``), as
+    docs/finite-cities.md shows it (bootstrap of 200 draws, seed 1)."""
+    return markdown(analysis(load_summary(Path(root) / DATA)))
