@@ -190,7 +190,7 @@ def summarise(out: str | Path, keys: Sequence[str] | None = None) -> dict[str, A
             "delta": round(rho - RHO_C_K9_T3, 10), "N": int(fixed["N"]), "rho": rho,
             "rho_effective": float(rho_eff[0]),
             "delta_effective": float(rho_eff[0]) - RHO_C_K9_T3,
-            "cities": int(len(done)), "unjammed": int((fate == "unjammed").sum()),
+            "cities": len(done), "unjammed": int((fate == "unjammed").sum()),
             "absorbed": int((fate == "absorbed").sum()),
             "undecided": int((fate == "jammed").sum()),
             "failed": int(len(table) - len(done)),
