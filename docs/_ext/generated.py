@@ -43,6 +43,7 @@ SOURCES: dict[str, str] = {
     "performance.ring": "benchmarks/tables.py:ring_text",
     "performance.sweep": "benchmarks/tables.py:sweep_text",
     "performance.startup": "benchmarks/tables.py:startup_table",
+    "finite-cities.activation": "schelling.studies.activation:page_table",
 }
 
 

@@ -490,14 +490,18 @@ def _c_power(groups: np.ndarray, c: np.ndarray, se: np.ndarray) -> dict[str, flo
     activation rate's N-coefficient scales with the distance to rho_c)."""
     ok = np.isfinite(se) & (c > 0) & (se > 0)
     if ok.sum() < 2:
-        return {"s": math.nan, "s_se": math.nan, "chi2": math.nan, "dof": 0}
+        return {"s": math.nan, "s_se": math.nan, "s_se_scaled": math.nan, "chi2": math.nan,
+                "dof": 0}
     x, y, sy = np.log(np.abs(groups[ok])), np.log(c[ok]), se[ok] / c[ok]
     A = np.column_stack([np.ones_like(x), x]) / sy[:, None]
     coef, *_ = np.linalg.lstsq(A, y / sy, rcond=None)
     cov = np.linalg.inv(A.T @ A)
     chi2 = float(np.sum(((y - coef[0] - coef[1] * x) / sy) ** 2))
-    return {"s": float(coef[1]), "s_se": float(math.sqrt(cov[1, 1])), "chi2": chi2,
-            "dof": int(ok.sum() - 2)}
+    dof = int(ok.sum() - 2)
+    se = float(math.sqrt(cov[1, 1]))
+    # the error scaled by the scatter about the power law, where that exceeds the errors
+    scaled = se * math.sqrt(max(chi2 / dof, 1.0)) if dof > 0 else math.nan
+    return {"s": float(coef[1]), "s_se": se, "s_se_scaled": scaled, "chi2": chi2, "dof": dof}
 
 
 def analysis(summary: dict[str, Any], *, bootstrap: int = 200, seed: int = 1
@@ -606,7 +610,7 @@ def markdown(result: dict[str, Any]) -> str:
                    zip(s["delta"], s["c"], s["c_se"], s["c_from_tail"]))
     lines.append(f"Activation rate c per 1000 patches by ρ − ρ_c: {cs}; c ∝ |ρ − ρ_c|^s with "
                  f"s = {s['s']:.2f} ± {s['s_se']:.2f} (χ² = {s['chi2']:.1f} for {s['dof']} "
-                 "dof).")
+                 f"dof; ± {_g(s['s_se_scaled'])} with the error scaled by √(χ²/dof)).")
     return "\n".join(lines) + "\n"
 
 
