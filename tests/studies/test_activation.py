@@ -177,3 +177,33 @@ def test_a_tiny_grid_runs_end_to_end_and_resumes(tmp_path):
     result = act.analysis(summary, bootstrap=0)
     text = act.markdown(result)
     assert text.count("\n| -0.00") == 3 and "ΔAIC" in text
+
+
+def test_follow_city_draws_with_the_engine_it_is_given():
+    from schelling.wellmixed import WellMixed
+    from schelling.wellmixed.unjamming import follow_city
+
+    model, rho = WellMixed(9, 3), act.RHO_C_K9_T3 - 0.004
+
+    def fates(**kw):
+        return [follow_city(model, 100, rho, 2000.0, seed=3, replicate=i, predict=False, **kw)
+                for i in range(4)]
+
+    def key(f):
+        return (f.status, f.moves, f.unjamming_time, f.absorption_time)
+
+    default, auto = fates(), fates(engine="auto")
+    assert [key(f) for f in default] == [key(f) for f in auto]  # the default stays auto
+    rf, micro = fates(engine="rejection-free"), fates(engine="micro")
+    assert [key(f) for f in rf] != [key(f) for f in micro]  # the engine reaches simulate
+    assert [key(f) for f in rf] == [key(f) for f in fates(engine="rejection-free")]
+
+
+def test_the_sweep_kind_takes_an_engine_and_refuses_an_unknown_one():
+    from schelling.sweep import SweepSpec
+
+    base = {"sweep": {"kind": "wellmixed.unjamming", "replicates": 1, "seed": 1},
+            "fixed": {"N": 100, "t_max": 100.0}, "grid": {"rho": [0.07]}}
+    SweepSpec.from_dict({**base, "fixed": {**base["fixed"], "engine": "micro"}})
+    with pytest.raises(SchellingError, match="engine must be one of"):
+        SweepSpec.from_dict({**base, "fixed": {**base["fixed"], "engine": "warp"}})
