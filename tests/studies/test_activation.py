@@ -159,6 +159,10 @@ def test_summary_round_trips_and_bad_files_get_a_clear_error(tmp_path):
     (tmp_path / "bad.json").write_text("{", encoding="utf-8")
     with pytest.raises(SchellingError, match="cannot read"):
         act.load_summary(tmp_path / "bad.json")
+    with pytest.raises(SchellingError, match="no sweep folder"):
+        act.summarise(tmp_path / "nowhere")
+    with pytest.raises(SchellingError, match="no sweep folder"):
+        act.summarise(tmp_path)
 
 
 @pytest.mark.integration

@@ -168,6 +168,8 @@ def summarise(out: str | Path, keys: Sequence[str] | None = None) -> dict[str, A
     from ..sweep.collection import build
 
     root = Path(out)
+    if not root.is_dir():
+        raise SchellingError(f"no sweep folder {root}: run the study there first")
     keys = sorted(p.name for p in root.iterdir() if (p / "sweep.json").exists()) \
         if keys is None else list(keys)
     if not keys:
