@@ -506,6 +506,20 @@ def _c_power(groups: np.ndarray, c: np.ndarray, se: np.ndarray) -> dict[str, flo
     return {"s": float(coef[1]), "s_se": se, "s_se_scaled": scaled, "chi2": chi2, "dof": dof}
 
 
+def _leave_one_out(points: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """delta AIC (activation - tail) with each point left out in turn: how much the verdict
+    rests on one point."""
+    out = []
+    for i, p in enumerate(points):
+        rest = [q for j, q in enumerate(points) if j != i]
+        if len({q["delta"] for q in rest}) < len({q["delta"] for q in points}):
+            continue  # leaving out a distance's only point changes the activation law itself
+        d = _arrays(rest)
+        act, tail = _fit_both(d, d["k"])
+        out.append({"delta": p["delta"], "N": p["N"], "delta_aic": act.aic - tail.aic})
+    return out
+
+
 def analysis(summary: dict[str, Any], *, bootstrap: int = 200, seed: int = 1
              ) -> dict[str, Any]:
     """The tables of the study from its summary (:func:`summarise` or the shipped JSON).
@@ -531,6 +545,8 @@ def analysis(summary: dict[str, Any], *, bootstrap: int = 200, seed: int = 1
                      "absorbed": p["absorbed"], "undecided": p["undecided"],
                      "p_unjam": e.value, "p_lo": e.lo, "p_hi": e.hi,
                      "p_activation": float(act.p[i]), "p_tail": float(tail.p[i]),
+                     "residual_activation": _residual(p, float(act.p[i])),
+                     "residual_tail": _residual(p, float(tail.p[i])),
                      "median_unjamming_time": p.get("median_unjamming_time"),
                      "median_absorption_time": p.get("median_absorption_time")})
     fits = []
@@ -548,11 +564,18 @@ def analysis(summary: dict[str, Any], *, bootstrap: int = 200, seed: int = 1
     c_se = act.errors[1::2]
     implied = fit_activation(d["group"], d["N"], d["n"] * tail.p, d["n"]).values[1::2]
     comparison = {k: v for k, v in cmp_.items() if k not in ("activation", "tail")}
+    comparison["leave_one_out"] = _leave_one_out(points)
     return {"rows": rows, "fits": fits, "comparison": comparison,
             "c_scaling": {"delta": groups.tolist(), "c": c.tolist(), "c_se": c_se.tolist(),
                           "c_from_tail": implied.tolist(), **_c_power(groups, c, c_se)},
             "engine": summary.get("engine"), "seed": summary.get("seed"),
             "schelling_version": summary.get("schelling_version")}
+
+
+def _residual(point: dict[str, Any], p: float) -> float:
+    """Pearson residual (k - n p) / sqrt(n p (1 - p)) of one point under a fitted law."""
+    n, k = float(point["cities"]), float(point["unjammed"])
+    return (k - n * p) / math.sqrt(n * p * (1.0 - p))
 
 
 def _g(x: float | None, digits: int = 2) -> str:
@@ -569,14 +592,15 @@ def markdown(result: dict[str, Any]) -> str:
     """The study's tables in Markdown: the counts and both laws' P per (delta, N), then the
     fits and their comparison."""
     lines = ["| ρ − ρ_c | N | cities | unjammed | absorbed | undecided | P_unjam [95%] "
-             "| activation fit | tail fit | median t: unjam / absorbed |",
+             "| activation fit (residual) | tail fit (residual) | median t: unjam / absorbed |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     for r in result["rows"]:
         lines.append(
             f"| {r['delta']:g} | {r['N']} | {r['cities']} | {r['unjammed']} | "
             f"{r['absorbed']} | {r['undecided']} | {_g(r['p_unjam'])} "
-            f"[{_g(r['p_lo'])}, {_g(r['p_hi'])}] | {_g(r['p_activation'])} | "
-            f"{_g(r['p_tail'])} | {_g(r['median_unjamming_time'], 3)} / "
+            f"[{_g(r['p_lo'])}, {_g(r['p_hi'])}] | {_g(r['p_activation'])} "
+            f"({r['residual_activation']:+.1f}) | {_g(r['p_tail'])} "
+            f"({r['residual_tail']:+.1f}) | {_g(r['median_unjamming_time'], 3)} / "
             f"{_g(r['median_absorption_time'], 3)} |")
     lines += ["", "| law | parameters (Fisher errors) | deviance G² / dof (p) "
               "| Pearson χ² / dof (p) | bootstrap p of G² | AIC |", "|---|---|---|---|---|---|"]
@@ -599,6 +623,13 @@ def markdown(result: dict[str, Any]) -> str:
     c = result["comparison"]
     lines += ["", f"ΔAIC = AIC(activation) − AIC(tail) = {c['delta_aic']:.1f}; "
               f"D = ln L(tail) − ln L(activation) = {c['D']:.2f}."]
+    loo = c.get("leave_one_out") or []
+    if loo:
+        lo, hi = min(loo, key=lambda r: r["delta_aic"]), max(loo, key=lambda r: r["delta_aic"])
+        lines.append(f"Leaving out one point at a time, ΔAIC runs from {lo['delta_aic']:.1f} "
+                     f"(without ρ − ρ_c = {lo['delta']:g}, N = {lo['N']}) to "
+                     f"{hi['delta_aic']:.1f} (without ρ − ρ_c = {hi['delta']:g}, "
+                     f"N = {hi['N']}).")
     if c.get("bootstrap"):
         lines.append(
             f"Parametric bootstrap ({c['bootstrap']} draws from each fitted law): "
