@@ -211,3 +211,15 @@ def test_the_sweep_kind_takes_an_engine_and_refuses_an_unknown_one():
     SweepSpec.from_dict({**base, "fixed": {**base["fixed"], "engine": "micro"}})
     with pytest.raises(SchellingError, match="engine must be one of"):
         SweepSpec.from_dict({**base, "fixed": {**base["fixed"], "engine": "warp"}})
+
+
+def test_leaving_out_an_outlier_moves_the_verdict_most():
+    group, N, n, k = _draw_tail(np.random.default_rng(13))
+    k = k.copy()
+    k[3] = 3 * k[3] + 60  # one point far above either law
+    pts = _points(group, N, n, k)
+    out = act._leave_one_out(pts)
+    full = act.compare(pts, bootstrap=0)["delta_aic"]
+    swing = [abs(r["delta_aic"] - full) for r in out]
+    worst = out[int(np.argmax(swing))]
+    assert (worst["delta"], worst["N"]) == (pts[3]["delta"], pts[3]["N"])
