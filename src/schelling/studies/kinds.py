@@ -40,7 +40,7 @@ def wellmixed_unjamming(params: dict[str, Any], seed: int | None) -> dict[str, A
     criterion = UnjammingCriterion(p["lower"], p["upper"], p["settled"])
     fate = follow_city(model, p["N"], p["rho"], p["t_max"], seed=seed, criterion=criterion,
                        record_every=p["record_every"], predict=p["predict"],
-                       predict_limit=p["predict_limit"])
+                       predict_limit=p["predict_limit"], engine=p["engine"])
     return {"scalars": fate_scalars(fate)}
 
 
@@ -112,7 +112,7 @@ def _wellmixed_unjamming_params() -> Parameters:
     U = _wellmixed_params.UNJAMMING
     return Parameters(P["K"], T, P["N"].replace(default=REQUIRED), P["rho"], P["t_max"],
                       *U.select("lower", "upper", "settled"), P["record_every"],
-                      *U.select("predict", "predict_limit"))
+                      *U.select("predict", "predict_limit"), P["engine"])
 
 
 def _lattice_regime_params() -> Parameters:
