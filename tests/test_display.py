@@ -13,12 +13,12 @@ import numpy as np
 import pandas as pd
 import pytest
 import xarray as xr
-from schelling.studies.lattice_jamming import JammingPoint as LatticeJammingPoint
 
 import schelling as sg
 from schelling import display
 from schelling.report import Report, Reproduction, Row
 from schelling.results import Ensemble
+from schelling.studies.lattice_jamming import JammingPoint as LatticeJammingPoint
 from schelling.sweep.collection import Collection
 from schelling.sweep.runners import Failure, SweepStatus
 from schelling.wellmixed.unjamming import CityFate

@@ -54,7 +54,7 @@ BASE: dict[str, list[str]] = {
     "explore": ["--no-browser", "--port", "8765"],
     **{f"study {name}": ["--quick"] for name in ("finite-cities", "lattice-phases-gauvin",
                                                  "lattice-jamming", "rule-variants",
-                                                 "phase-diagram")},
+                                                 "phase-diagram", "activation")},
 }
 
 #: Commands that take the move-rule options (schelling.cli._rules).

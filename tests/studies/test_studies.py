@@ -16,10 +16,10 @@ from schelling.sweep import SweepSpec, run
 from schelling.sweep.tasks import kinds
 
 NAMES = ("finite-cities", "lattice-phases-gauvin", "lattice-jamming", "rule-variants",
-         "phase-diagram")
+         "phase-diagram", "activation")
 
 
-def test_the_five_studies_are_named():
+def test_the_studies_are_named():
     assert tuple(STUDIES) == NAMES
     assert all(s.name == name and s.title for name, s in STUDIES.items())
 

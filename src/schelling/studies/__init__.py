@@ -20,6 +20,7 @@ import json
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 
@@ -246,6 +247,37 @@ def _run_specs(name: str, specs: list[Any], out: Any, workers: int | None,
     return SweepTables(tables, folders)
 
 
+# ---- activation below rho_c ------------------------------------------------------------------
+
+
+def _ac_grid(quick: bool) -> list[Any]:
+    from .activation import grid
+
+    return list(grid(quick=quick).values())
+
+
+def _ac_analyse(summary: Any) -> dict[str, Table]:
+    from .activation import analysis
+
+    result = analysis(summary)
+    fits = [{k: _clean(v) for k, v in f.items() if not isinstance(v, dict)} | {
+             f"{kind}[{name}]": _clean(value) for kind in ("params", "errors")
+             for name, value in f[kind].items()} for f in result["fits"]]
+    return {"points": [{k: _clean(v) for k, v in r.items()} for r in result["rows"]],
+            "fits": fits}
+
+
+def _ac_run(*, quick: bool, out: Any, workers: int | None, progress: bool | None) -> Any:
+    import tempfile
+
+    from .activation import compute
+
+    if out is not None:
+        return compute(Path(out) / "sweeps", quick=quick, workers=workers, progress=progress)
+    with tempfile.TemporaryDirectory(prefix="schelling-activation-") as tmp:
+        return compute(tmp, quick=quick, workers=workers, progress=progress)
+
+
 STUDIES: dict[str, Study] = {s.name: s for s in (
     Study("finite-cities", "Finite cities of Model A near the jamming point",
           _fc_grid, _fc_analyse, _fc_run),
@@ -257,6 +289,8 @@ STUDIES: dict[str, Study] = {s.name: s for s in (
           _rv_grid, _rv_analyse, _rv_run),
     Study("phase-diagram", "rho_c(K, T) of Model A's mean field",
           _pd_grid, _pd_analyse, _pd_run),
+    Study("activation", "Below rho_c: how P_unjam falls with N (activation or Gaussian tail)",
+          _ac_grid, _ac_analyse, _ac_run),
 )}
 
 __all__ = ["STUDIES", "Study", "SweepTables"]

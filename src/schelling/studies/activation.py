@@ -33,6 +33,7 @@ import numpy as np
 from ..errors import SchellingError
 from ..seeds import SeedLike, resolve_seed
 from ..wellmixed.stochastic import agents_per_type
+from . import kinds as _kinds  # noqa: F401  (registers wellmixed.unjamming)
 
 __all__ = [
     "ENGINE", "FULL", "QUICK", "RHO_C_K9_T3", "SEED", "Fit", "Point", "analysis", "compare",
