@@ -21,7 +21,7 @@ from .errors import SchellingError
 #: or a script pays only for the parts it touches (the whole package takes about 1.8 s to
 #: import: numba, scipy, xarray, matplotlib).
 _LAZY: dict[str, str] = {
-    "figures": ".figures", "rules": ".rules", "sweep": ".sweep",
+    "figures": ".figures", "rules": ".rules", "studies": ".studies", "sweep": ".sweep",
     "Lattice": ".lattice", "LatticeEnsemble": ".lattice",
     "build_report": ".report", "reproduce": ".report",
     "Ensemble": ".results", "load": ".results", "read_provenance": ".results", "save": ".results",
@@ -65,5 +65,6 @@ __all__ = [
     "reproduce",
     "rules",
     "save",
+    "studies",
     "sweep",
 ]

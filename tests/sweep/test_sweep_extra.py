@@ -44,3 +44,16 @@ def test_local_processes_without_dask(tmp_path):
                  "--out", str(out), "--json"], tmp_path)
     assert proc.returncode == 0, proc.stderr
     assert '"done": 4' in proc.stdout
+
+
+def test_reproduce_and_the_explorer_need_no_dask(tmp_path):
+    proc = _cli(["reproduce", "--only", "stability", "--quick", "--out", str(tmp_path / "r"),
+                 "--json"], tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / "r" / "stability.nc").exists()
+    code = NO_DASK + ("import schelling.explore.server, schelling.explore.session; "
+                      "from schelling.cli import build_parser; "
+                      "build_parser().top.parse_args(['explore', '--no-browser']); print('ok')")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=120)
+    assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr

@@ -71,12 +71,22 @@ def _rows(ds: Any, dim: str, names: list[str]) -> Table:
 
 # ---- finite cities ----------------------------------------------------------------------------
 
+#: ``--quick`` presets of the studies: small enough for about a minute on two cores (the
+#: modules' own QUICK presets, drawn on the documentation pages, take many minutes).
+
+
+def _fc_settings(quick: bool) -> Any:
+    from .finite_cities import FULL, Settings
+
+    return Settings(N=(100, 300), u=(-0.3, 0.0, 0.3), delta=(-3e-3,), replicates=8,
+                    t_max=1000.0, bootstrap=20) if quick else FULL
+
 
 def _fc_grid(quick: bool) -> list[Any]:
     from ..seeds import resolve_seed
-    from .finite_cities import FULL, QUICK, RHO_C_K9_T3, _sweep_spec
+    from .finite_cities import RHO_C_K9_T3, _sweep_spec
 
-    s = QUICK if quick else FULL
+    s = _fc_settings(quick)
     seed = resolve_seed(1)
     return [_sweep_spec(s, N, s.rho_c or RHO_C_K9_T3, seed) for N in s.N]
 
@@ -94,16 +104,24 @@ def _fc_analyse(ds: Any) -> dict[str, Table]:
 def _fc_run(*, quick: bool, out: Any, workers: int | None, progress: bool | None) -> Any:
     from .finite_cities import compute
 
-    return compute(quick=quick, out=out, workers=workers, progress=progress)
+    return compute(settings=_fc_settings(quick), out=out, workers=workers, progress=progress)
 
 
 # ---- the lattice phase diagram ----------------------------------------------------------------
 
 
-def _lp_grid(quick: bool) -> list[Any]:
-    from .lattice_phases import DEFAULT_SEED, GAUVIN, GAUVIN_QUICK, sweep_spec
+def _lp_settings(quick: bool) -> Any:
+    from dataclasses import replace
 
-    return [sweep_spec(GAUVIN_QUICK if quick else GAUVIN, DEFAULT_SEED)]
+    from .lattice_phases import GAUVIN, GAUVIN_QUICK
+
+    return replace(GAUVIN_QUICK, L=20, replicates=4, t_max=400.0) if quick else GAUVIN
+
+
+def _lp_grid(quick: bool) -> list[Any]:
+    from .lattice_phases import DEFAULT_SEED, sweep_spec
+
+    return [sweep_spec(_lp_settings(quick), DEFAULT_SEED)]
 
 
 def _lp_analyse(ds: Any) -> dict[str, Table]:
@@ -114,19 +132,27 @@ def _lp_analyse(ds: Any) -> dict[str, Table]:
 
 
 def _lp_run(*, quick: bool, out: Any, workers: int | None, progress: bool | None) -> Any:
-    from .lattice_phases import GAUVIN, GAUVIN_QUICK, phase_diagram
+    from .lattice_phases import phase_diagram
 
-    return phase_diagram(GAUVIN_QUICK if quick else GAUVIN, out=out, workers=workers,
-                         progress=progress)
+    return phase_diagram(_lp_settings(quick), out=out, workers=workers, progress=progress)
 
 
 # ---- where the lattice jams -------------------------------------------------------------------
 
 
-def _lj_grid(quick: bool) -> list[Any]:
-    from .lattice_jamming import TWIN, TWIN_QUICK, _lattice_spec
+def _lj_settings(quick: bool) -> Any:
+    from dataclasses import replace
 
-    s = TWIN_QUICK if quick else TWIN
+    from .lattice_jamming import TWIN, TWIN_QUICK
+
+    return replace(TWIN_QUICK, Ls=(20, 30), coarse_replicates=3, fine_points=4, replicates=4,
+                   t_max=200.0, geometry_Ls=(21,)) if quick else TWIN
+
+
+def _lj_grid(quick: bool) -> list[Any]:
+    from .lattice_jamming import _lattice_spec
+
+    s = _lj_settings(quick)
     return [_lattice_spec(s, L, b, 2009)(list(s.coarse), s.coarse_replicates)
             for b in s.boundaries for L in s.Ls]
 
@@ -142,10 +168,9 @@ def _lj_analyse(result: Any) -> dict[str, Table]:
 
 
 def _lj_run(*, quick: bool, out: Any, workers: int | None, progress: bool | None) -> Any:
-    from .lattice_jamming import TWIN, TWIN_QUICK, twin_jamming
+    from .lattice_jamming import twin_jamming
 
-    return twin_jamming(TWIN_QUICK if quick else TWIN, out=out, workers=workers,
-                        progress=progress)
+    return twin_jamming(_lj_settings(quick), out=out, workers=workers, progress=progress)
 
 
 # ---- rule variants ----------------------------------------------------------------------------

@@ -112,7 +112,7 @@ def register() -> None:
                 "upper": Param(float, 0.40), "settled": Param(float, 0.10),
                 "record_every": Param(float, None), "predict": Param(bool, True),
                 "predict_limit": Param(float, 1e6)},
-        check=_wellmixed_unjamming_check,
+        check=_wellmixed_unjamming_check, preload=("schelling.wellmixed.unjamming",),
         description="Model A, one city near rho_c (one replicate per task): status (unjammed/"
                     "absorbed/jammed), unjamming_time, absorption_time, eq. (2) verdict of its "
                     "start",
@@ -124,7 +124,7 @@ def register() -> None:
                 "radius": Param(int, 1), "rho": Param(float), "t_max": Param(float),
                 "record_every": Param(float, None), "window": Param(float, 0.25),
                 "x_segregated": Param(float, 0.25)},
-        check=_lattice_check,
+        check=_lattice_check, preload=("schelling.studies.lattice_phases",),
         description="one lattice run's regime (frozen / segregated / mixed) and its late-time "
                     "s, x, unlike pairs (schelling.studies.lattice_phases)",
     )
@@ -133,7 +133,8 @@ def register() -> None:
         params={"graph": Param(str), "L": Param(int), "rewire": Param(float, 0.0),
                 "T": Param(int, 3), "rho": Param(float), "t_max": Param(float),
                 "record_every": Param(float, 10.0)},
-        check=_graph_check,
+        check=_graph_check, preload=("schelling.studies.lattice_jamming",
+                                     "schelling.lattice.neighbourhoods"),
         description="the twin rule on a neighbourhood graph (blocks = Model A, moore, rewired, "
                     "random; schelling.lattice.neighbourhoods): frozen or not, late x",
     )
@@ -142,7 +143,7 @@ def register() -> None:
         params={"K": Param(int), "T": Param(int), "phi": Param(float, 0.5),
                 "push": Param(bool, False), "temperature": Param(float, None),
                 "tol": Param(float, 1e-6)},
-        check=_jamming_check,
+        check=_jamming_check, preload=("schelling.studies.phase_diagram",),
         description="Model A, eq. (2): rho_c at one (K, T) and rule, by bisection to tol",
     )
 

@@ -208,12 +208,16 @@ def _worker_init(runner: int) -> None:
     threading.Thread(target=_watch_runner, args=(runner,), daemon=True).start()
 
 
-def _mp_context() -> Any:
+def _mp_context(preload: Iterable[str] = ()) -> Any:
+    """The start method of the worker processes: ``forkserver`` (``spawn`` where there is
+    none). The server imports ``schelling.sweep.tasks`` and ``preload`` (the modules the first
+    pool's tasks need) when it starts, once per process; every worker of every later pool is
+    forked from it with them imported, so a study of many sweeps pays for numba once."""
     methods = multiprocessing.get_all_start_methods()
     if "forkserver" not in methods:  # pragma: no cover - not POSIX
         return multiprocessing.get_context("spawn")
     ctx = multiprocessing.get_context("forkserver")
-    ctx.set_forkserver_preload(["schelling.sweep.tasks"])  # workers start with it imported
+    ctx.set_forkserver_preload(["schelling.sweep.tasks", *preload])
     return ctx
 
 
@@ -223,12 +227,14 @@ class ProcessBackend:
     name = "processes"
     max_restarts = 5
 
-    def __init__(self, workers: int) -> None:
+    def __init__(self, workers: int, preload: Iterable[str] = ()) -> None:
         self.workers = workers
+        self.preload = tuple(preload)
         self._executor: ProcessPoolExecutor | None = None
 
     def _start(self) -> ProcessPoolExecutor:
-        self._executor = ProcessPoolExecutor(max_workers=self.workers, mp_context=_mp_context(),
+        self._executor = ProcessPoolExecutor(max_workers=self.workers,
+                                             mp_context=_mp_context(self.preload),
                                              initializer=_worker_init,
                                              initargs=(os.getpid(),))
         return self._executor
@@ -274,7 +280,7 @@ class ProcessBackend:
 
     def _one_by_one(self, tasks: list[Task]) -> Iterator[Record]:
         for task in tasks:
-            with ProcessPoolExecutor(max_workers=1, mp_context=_mp_context(),
+            with ProcessPoolExecutor(max_workers=1, mp_context=_mp_context(self.preload),
                                      initializer=_worker_init,
                                      initargs=(os.getpid(),)) as ex:
                 try:
@@ -421,13 +427,15 @@ def check_backend(workers: int | None = None, scheduler: str | None = None) -> N
 
 
 def make_backend(workers: int | None = None, scheduler: str | None = None,
-                 client: Any = None) -> SerialBackend | ProcessBackend | DaskBackend:
-    """Choose the backend for ``--workers`` / ``--scheduler`` (or a dask ``client``)."""
+                 client: Any = None, preload: Iterable[str] = ()
+                 ) -> SerialBackend | ProcessBackend | DaskBackend:
+    """Choose the backend for ``--workers`` / ``--scheduler`` (or a dask ``client``);
+    ``preload``: modules the local worker processes start with (see :func:`_mp_context`)."""
     check_backend(workers, scheduler)
     if client is not None or scheduler is not None:
         return DaskBackend(scheduler, workers, client)
     workers = workers or default_workers()
-    return SerialBackend() if workers == 1 else ProcessBackend(workers)
+    return SerialBackend() if workers == 1 else ProcessBackend(workers, preload)
 
 
 # ---------------------------------------------------------------------------------------
@@ -481,7 +489,9 @@ def map_calls(func: Callable[..., Any], calls: Sequence[Mapping[str, Any]], *,
             for i, kwargs in enumerate(calls):
                 yield i, func(**kwargs)
             return
-        pool = ProcessPoolExecutor(max_workers=min(workers, len(calls)), mp_context=_mp_context(),
+        preload = [func.__module__] if func.__module__ != "__main__" else []
+        pool = ProcessPoolExecutor(max_workers=min(workers, len(calls)),
+                                   mp_context=_mp_context(preload),
                                    initializer=_worker_init, initargs=(os.getpid(),))
         try:
             pending = {pool.submit(func, **kwargs): i for i, kwargs in enumerate(calls)}
@@ -594,6 +604,14 @@ def status(directory: str | os.PathLike[str]) -> SweepStatus:
                        failures=failures)
 
 
+def _preload(kind: str) -> list[str]:
+    """The modules a kind's tasks need: where it was registered, and what it declares."""
+    from .tasks import get_kind
+
+    k = get_kind(kind)
+    return [m for m in (k.module, *k.preload) if m and not m.startswith("schelling.sweep.")]
+
+
 def _progress_bar(total: int, initial: int, enabled: bool | None) -> Any:
     from tqdm.auto import tqdm
 
@@ -642,7 +660,7 @@ def run(
         n_before = len(skip)  # the folder holds this sweep's tasks only
         ran = 0
         t0 = time.perf_counter()
-        backend = make_backend(workers, scheduler, client)
+        backend = make_backend(workers, scheduler, client, preload=_preload(spec.kind))
         bar = _progress_bar(spec.n_tasks, n_before, progress)
         n_failed = 0
         try:

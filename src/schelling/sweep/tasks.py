@@ -111,6 +111,8 @@ class TaskKind:
     takes_times: bool = False
     #: The module that registered the kind (a worker imports it to find the kind).
     module: str = ""
+    #: Modules the adapter imports (its model): local worker processes start with them.
+    preload: tuple[str, ...] = ()
 
     def resolve(self, params: Mapping[str, Any]) -> dict[str, Any]:
         """The parameters with defaults filled in (what the adapter sees)."""
@@ -134,19 +136,21 @@ def register_kind(
     description: str = "",
     takes_times: bool = False,
     replace: bool = False,
+    preload: tuple[str, ...] = (),
 ) -> TaskKind:
     """Add a task kind to the registry (``replace=True`` to overwrite one).
 
     ``takes_times``: the adapter takes a keyword ``times`` (the sweep's time grid,
     or None) and records its series there itself; otherwise its series are put on
-    the grid by linear interpolation.
+    the grid by linear interpolation. ``preload``: modules the adapter imports (its model),
+    imported once by the local worker processes' server rather than by every worker.
     """
     if name in _REGISTRY and not replace:
         raise SchellingError(f"task kind {name!r} is already registered")
     kind = TaskKind(name=name, adapter=adapter, stochastic=stochastic,
                     params=dict(params) if params is not None else None,
                     check=check, description=description, takes_times=takes_times,
-                    module=getattr(adapter, "__module__", "") or "")
+                    module=getattr(adapter, "__module__", "") or "", preload=tuple(preload))
     _REGISTRY[name] = kind
     return kind
 
