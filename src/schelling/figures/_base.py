@@ -84,7 +84,9 @@ def run_tasks(tasks: Sequence[Task], *, workers: int | None = None, progress: bo
             return out
         calls = [{"_func": t.func, "_kwargs": t.kwargs} for t in order]
         n = min(int(workers), len(tasks)) if scheduler in (None, "local") else None
-        for i, result in map_calls(_call, calls, workers=n, scheduler=scheduler):
+        modules = sorted({t.func.__module__ for t in order})
+        for i, result in map_calls(_call, calls, workers=n, scheduler=scheduler,
+                                   preload=modules):
             out[order[i].key] = result
             pbar.update(order[i].cost)
     return out

@@ -473,13 +473,14 @@ def _default_scheduler(workers: int | None, scheduler: str | None, client: Any) 
 
 
 def map_calls(func: Callable[..., Any], calls: Sequence[Mapping[str, Any]], *,
-              workers: int | None = None, scheduler: str | None = None, client: Any = None
-              ) -> Iterator[tuple[int, Any]]:
+              workers: int | None = None, scheduler: str | None = None, client: Any = None,
+              preload: Sequence[str] = ()) -> Iterator[tuple[int, Any]]:
     """``func(**calls[i])`` for every ``i``, in parallel: ``(i, result)`` as each finishes.
 
     The backends of :func:`run` without its store: ``workers`` local processes (1: here, in
     order) or Dask (``scheduler=``/``client=``). ``func`` must be a module-level function; an
     error in a call is raised here. Nothing is seeded here: each call carries its own seed.
+    ``preload``: modules the calls need, imported once by the worker processes' server.
     """
     scheduler = _default_scheduler(workers, scheduler, client)
     check_backend(workers, scheduler)
@@ -489,9 +490,9 @@ def map_calls(func: Callable[..., Any], calls: Sequence[Mapping[str, Any]], *,
             for i, kwargs in enumerate(calls):
                 yield i, func(**kwargs)
             return
-        preload = [func.__module__] if func.__module__ != "__main__" else []
+        modules = [m for m in (func.__module__, *preload) if m != "__main__"]
         pool = ProcessPoolExecutor(max_workers=min(workers, len(calls)),
-                                   mp_context=_mp_context(preload),
+                                   mp_context=_mp_context(modules),
                                    initializer=_worker_init, initargs=(os.getpid(),))
         try:
             pending = {pool.submit(func, **kwargs): i for i, kwargs in enumerate(calls)}
