@@ -137,7 +137,7 @@ def register() -> None:
     register_kind(
         "wellmixed.unjamming", wellmixed_unjamming, stochastic=True,
         params=_wellmixed_unjamming_params,
-        check=_wellmixed_unjamming_check,
+        check=_wellmixed_unjamming_check, preload=("schelling.wellmixed.unjamming",),
         description="Model A, one city near rho_c (one replicate per task): status (unjammed/"
                     "absorbed/jammed), unjamming_time, absorption_time, eq. (2) verdict of its "
                     "start",
@@ -145,7 +145,7 @@ def register() -> None:
     register_kind(
         "lattice.regime", lattice_regime, stochastic=True,
         params=_lattice_regime_params,
-        check=_lattice_check,
+        check=_lattice_check, preload=("schelling.studies.lattice_phases",),
         description="one lattice run's regime (frozen / segregated / mixed) and its late-time "
                     "s, x, unlike pairs (schelling.studies.lattice_phases)",
     )
@@ -154,14 +154,15 @@ def register() -> None:
         params={"graph": Param(str), "L": Param(int), "rewire": Param(float, 0.0),
                 "T": Param(int, 3), "rho": RHO, "t_max": Param(float),
                 "record_every": Param(float, 10.0)},
-        check=_graph_check,
+        check=_graph_check, preload=("schelling.studies.lattice_jamming",
+                                     "schelling.lattice.neighbourhoods"),
         description="the twin rule on a neighbourhood graph (blocks = Model A, moore, rewired, "
                     "random; schelling.lattice.neighbourhoods): frozen or not, late x",
     )
     register_kind(
         "wellmixed.jamming_point", wellmixed_jamming_point, stochastic=False,
         params=_jamming_point_params,
-        check=_jamming_check,
+        check=_jamming_check, preload=("schelling.studies.phase_diagram",),
         description="Model A, eq. (2): rho_c at one (K, T) and rule, by bisection to tol",
     )
 
