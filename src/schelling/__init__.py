@@ -26,6 +26,7 @@ _LAZY: dict[str, str] = {
     "build_report": ".report", "reproduce": ".report",
     "Ensemble": ".results", "load": ".results", "read_provenance": ".results", "save": ".results",
     "Ring": ".ring", "RingEnsemble": ".ring", "RingTrajectory": ".ring",
+    "Patches": ".patches",
     "JammingPoint": ".wellmixed", "Trajectory": ".wellmixed", "WellMixed": ".wellmixed",
     "WellMixedEnsemble": ".wellmixed",
 }
@@ -50,6 +51,7 @@ __all__ = [
     "JammingPoint",
     "Lattice",
     "LatticeEnsemble",
+    "Patches",
     "Ring",
     "RingEnsemble",
     "RingTrajectory",

@@ -23,6 +23,7 @@ COMMAND_MODULES = [
     "schelling.cli.lattice_commands",
     "schelling.cli.lattice_phase_commands",
     "schelling.cli.ring_commands",
+    "schelling.cli.patches_commands",
     "schelling.cli.sweep_commands",
     "schelling.cli.unjamming_commands",
     "schelling.cli.reproduce_commands",
