@@ -11,14 +11,35 @@ cannot alternate and its fastest mode is slower:
 >>> [round(Patches(g, tau=0.45, kappa=0.1).rates(rho=0.1).fastest_rate, 9)
 ...  for g in ("ring:10", "square:6x6", "hexagonal:6x6", "triangular:6x6")]
 [0.8, 0.8, 0.8, 0.6]
+
+The names are imported on first use, so that ``schelling.patches.params`` (which builds the
+command line) costs no numerical import.
 """
 
-from .graphs import Graph, make_graph
-from .linear import LinearPrediction, ModeRates
-from .meanfield import BaseState, PatchesTrajectory
-from .model import Patches
-from .params import PARAMETERS
-from .stochastic import PatchesEnsemble
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+_LAZY: dict[str, str] = {
+    "Graph": ".graphs", "make_graph": ".graphs", "LinearPrediction": ".linear",
+    "ModeRates": ".linear", "BaseState": ".meanfield", "PatchesTrajectory": ".meanfield",
+    "Patches": ".model", "PARAMETERS": ".params", "PatchesEnsemble": ".stochastic",
+}
+
+
+def __getattr__(name: str) -> Any:
+    where = _LAZY.get(name)
+    if where is None:
+        raise AttributeError(f"module 'schelling.patches' has no attribute {name!r}")
+    value = getattr(importlib.import_module(where, __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
+
 
 __all__ = [
     "PARAMETERS",

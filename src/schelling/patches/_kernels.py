@@ -51,17 +51,30 @@ def _set_leaf(tree, M, k, value):
 
 
 @njit(cache=True)
-def _refresh_around(k, indptr, indices, inv_deg, a, b, accA, accB, tree, M):
-    _set_leaf(tree, M, k, _leaf(k, indptr, indices, inv_deg, a, b, accA, accB))
+def _refresh_pair(k, m, indptr, indices, inv_deg, a, b, accA, accB, tree, M):
+    # the leaves that changed: every neighbour of k (m among them) and of m (k among them),
+    # each once
     for e in range(indptr[k], indptr[k + 1]):
         j = indices[e]
         _set_leaf(tree, M, j, _leaf(j, indptr, indices, inv_deg, a, b, accA, accB))
+    for e in range(indptr[m], indptr[m + 1]):
+        j = indices[e]
+        seen = False
+        for f in range(indptr[k], indptr[k + 1]):
+            if indices[f] == j:
+                seen = True
+                break
+        if not seen:
+            _set_leaf(tree, M, j, _leaf(j, indptr, indices, inv_deg, a, b, accA, accB))
 
 
 @njit(cache=True)
-def _update_patch(k, Kcap, ratio, a, b, thA, thB, accA, accB, tau, kappa):
-    thA[k] = _theta(tau - b[k] / Kcap[k], kappa)
-    thB[k] = _theta(tau - a[k] / Kcap[k], kappa)
+def _update_patch(k, kind, Kcap, ratio, a, b, thA, thB, accA, accB, tau, kappa):
+    # kind 0: a[k] changed (so may a B enter?), 1: b[k] changed, 2: both (set-up)
+    if kind != 0:
+        thA[k] = _theta(tau - b[k] / Kcap[k], kappa)
+    if kind != 1:
+        thB[k] = _theta(tau - a[k] / Kcap[k], kappa)
     v = Kcap[k] - a[k] - b[k]
     accA[k] = (v * thA[k]) * ratio[k]
     accB[k] = (v * thB[k]) * ratio[k]
@@ -78,16 +91,22 @@ def _record(r, a, b, events, out_a, out_b, out_events):
 @njit(cache=True)
 def _pick_channel(k, x, indptr, indices, inv_deg, a, b, accA, accB):
     """The channel of patch k that the remainder x falls in: (type 0=A/1=B, destination)."""
-    start, deg = indptr[k], indptr[k + 1] - indptr[k]
+    start, stop = indptr[k], indptr[k + 1]
+    deg = stop - start
     n_ch = 2 * deg
     cum = 0.0
     ch = n_ch - 1
-    for c in range(n_ch - 1):
-        j = indices[start + (c % deg)]
-        cum += (a[k] * accA[j]) if c < deg else (b[k] * accB[j])
+    for e in range(start, stop):
+        cum += a[k] * accA[indices[e]]
         if x < cum * inv_deg[k]:
-            ch = c
+            ch = e - start
             break
+    if ch == n_ch - 1:
+        for e in range(start, stop - 1):
+            cum += b[k] * accB[indices[e]]
+            if x < cum * inv_deg[k]:
+                ch = deg + e - start
+                break
     # rounding guard: never take a channel of weight zero (step back cyclically)
     for _ in range(n_ch):
         j = indices[start + (ch % deg)]
@@ -124,7 +143,7 @@ def simulate_graph(indptr, indices, Kcap, K, a, b, tau, kappa, record_steps, rng
         inv_deg[k] = 1.0 / (indptr[k + 1] - indptr[k])
         ratio[k] = K / Kcap[k]
         total += Kcap[k]
-        _update_patch(k, Kcap, ratio, a, b, thA, thB, accA, accB, tau, kappa)
+        _update_patch(k, 2, Kcap, ratio, a, b, thA, thB, accA, accB, tau, kappa)
     for k in range(N):
         _set_leaf(tree, M, k, _leaf(k, indptr, indices, inv_deg, a, b, accA, accB))
     inv_norm = 1.0 / (float(total) * float(K))
@@ -173,11 +192,10 @@ def simulate_graph(indptr, indices, Kcap, K, a, b, tau, kappa, record_steps, rng
         else:
             b[k] -= 1
             b[m] += 1
-        _update_patch(k, Kcap, ratio, a, b, thA, thB, accA, accB, tau, kappa)
-        _update_patch(m, Kcap, ratio, a, b, thA, thB, accA, accB, tau, kappa)
+        _update_patch(k, kind, Kcap, ratio, a, b, thA, thB, accA, accB, tau, kappa)
+        _update_patch(m, kind, Kcap, ratio, a, b, thA, thB, accA, accB, tau, kappa)
         events += 1
-        _refresh_around(k, indptr, indices, inv_deg, a, b, accA, accB, tree, M)
-        _refresh_around(m, indptr, indices, inv_deg, a, b, accA, accB, tree, M)
+        _refresh_pair(k, m, indptr, indices, inv_deg, a, b, accA, accB, tree, M)
     while r < n_rec:
         _record(r, a, b, events, out_a, out_b, out_events)
         r += 1
