@@ -204,7 +204,10 @@ def simulate(graph: Graph, tau: float, kappa: float, K: int, rho: float | None,
             a, b = random_city(Kcap, K, rho, rng)
         _kernel(graph.indptr, graph.indices, Kcap, K, a, b, tau, kappa, record_steps, rng,
                 A[n], B[n], E[n])
-    zeta = (np.abs(A - B) / Kcap).mean(axis=2)
+    if np.ptp(Kcap) == 0:  # equal patches: written as the ring writes it (the same bits)
+        zeta = np.abs(A - B).mean(axis=2) / Kcap[0]
+    else:
+        zeta = (np.abs(A - B) / Kcap).mean(axis=2)
     params = {**(parameters or {}), "tau": tau, "kappa": kappa, "K": K, "rho": rho,
               "t_max": float(t[-1]), "dt": float(t[1] - t[0]) if nt > 1 else float(t[-1]),
               "init": init, "graph": graph.spec}

@@ -1,0 +1,68 @@
+"""Fig. 4 of the paper on other graphs: the fitted growth rate of <|zeta|> in exact runs of
+Model B against the linear theory (eq. P3) from each run's own start, and the fastest mode.
+
+Fig. 4's parameters (K = 1e6, rho = 0.1, kappa = 0.1, tau = 0.45) on small tori. Prints a
+table and writes benchmarks/results/patches_fig4.json (with the machine described).
+
+    nice -n 10 .venv/bin/python benchmarks/patches_fig4.py
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+import schelling as sg
+
+GRAPHS = ["ring:10", "square:4x4", "hexagonal:4x4", "triangular:6x3", "moore:4x4", "chicago"]
+
+
+def run(spec: str, K: int, replicates: int, t_max: float, seed: int) -> dict:
+    model = sg.Patches(spec, tau=0.45, kappa=0.1)
+    start = time.perf_counter()
+    ens = model.simulate(K=K, rho=0.1, t_max=t_max, replicates=replicates, seed=seed)
+    seconds = time.perf_counter() - start
+    cmp = model.compare(ens)
+    fs, fl = cmp["fit_sim"].values, cmp["fit_linear"].values
+    ok = np.isfinite(fs) & np.isfinite(fl)
+    n = int(ok.sum())
+    sem = (lambda x: float(x.std(ddof=1) / np.sqrt(x.size)) if x.size > 1 else float("nan"))
+    d = fs[ok] - fl[ok]
+    return {"graph": spec, "K": K, "replicates": replicates, "fitted": n, "seed": seed,
+            "t_max": t_max, "growth_rate": float(fs[ok].mean()), "growth_rate_sem": sem(fs[ok]),
+            "linear_fit": float(fl[ok].mean()), "linear_fit_sem": sem(fl[ok]),
+            "paired_difference": float(d.mean()), "paired_difference_sem": sem(d),
+            "fastest_rate": float(cmp.attrs["fastest_rate"]),
+            "bipartite": model.graph.bipartite,
+            "events": int(ens.data["events"].values[:, -1].sum()), "seconds": seconds}
+
+
+def main() -> None:
+    K = int(float(sys.argv[1])) if len(sys.argv) > 1 else 10**6
+    replicates = int(sys.argv[2]) if len(sys.argv) > 2 else 6
+    rows = [run(g, K, replicates, 6.0, 2026) for g in GRAPHS]
+    print(f"{'graph':16s} {'sim fit':>16s} {'linear fit':>16s} {'sim - linear':>16s} "
+          f"{'fastest':>8s} {'bipartite':>9s} {'s':>6s}")
+    for r in rows:
+        print(f"{r['graph']:16s} {r['growth_rate']:8.4f} ± {r['growth_rate_sem']:.4f} "
+              f"{r['linear_fit']:8.4f} ± {r['linear_fit_sem']:.4f} "
+              f"{r['paired_difference']:+8.4f} ± {r['paired_difference_sem']:.4f} "
+              f"{r['fastest_rate']:8.4f} {r['bipartite']!s:>9s} {r['seconds']:6.1f}")
+    out = {"machine": {"platform": platform.platform(), "processor": platform.processor(),
+                       "cpus": os.cpu_count(), "python": platform.python_version(),
+                       "note": "shared with other jobs; times are indicative only"},
+           "schelling_version": sg.__version__,
+           "parameters": {"rho": 0.1, "tau": 0.45, "kappa": 0.1, "K": K}, "rows": rows}
+    path = Path(__file__).parent / "results" / "patches_fig4.json"
+    path.write_text(json.dumps(out, indent=2) + "\n", encoding="utf-8")
+    print(f"written {path}")
+
+
+if __name__ == "__main__":
+    main()
