@@ -32,7 +32,10 @@ def run(spec: str, K: int, replicates: int, t_max: float, seed: int) -> dict:
     fs, fl = cmp["fit_sim"].values, cmp["fit_linear"].values
     ok = np.isfinite(fs) & np.isfinite(fl)
     n = int(ok.sum())
-    sem = (lambda x: float(x.std(ddof=1) / np.sqrt(x.size)) if x.size > 1 else float("nan"))
+
+    def sem(x: np.ndarray) -> float:
+        return float(x.std(ddof=1) / np.sqrt(x.size)) if x.size > 1 else float("nan")
+
     d = fs[ok] - fl[ok]
     return {"graph": spec, "K": K, "replicates": replicates, "fitted": n, "seed": seed,
             "t_max": t_max, "growth_rate": float(fs[ok].mean()), "growth_rate_sem": sem(fs[ok]),

@@ -53,7 +53,7 @@ def literal_drift(graph, a, b, Kc, tau, kappa, accept=destination_rule):
 
 def _state():
     model = Patches(IRREGULAR, tau=0.5, kappa=0.3, capacity=CAPS)
-    Kc = [int(round(c * 6)) for c in CAPS]  # K = 6
+    Kc = [round(c * 6) for c in CAPS]  # K = 6
     a, b = [2, 5, 1, 3, 0], [1, 4, 3, 2, 2]
     return model, Kc, a, b
 
