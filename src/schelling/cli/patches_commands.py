@@ -74,6 +74,7 @@ def _simulate(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
 
     g, g_sem = mean_sem(fits)
     lf, lf_sem = mean_sem(lin)
+    mf_fit, mf_sem = mean_sem(cmp["fit_meanfield"].values)
     z = ens.zeta_abs_mean.values
     payload: dict[str, Any] = {
         "graph": model.graph.summary(), "K": args.K, "rho": ens.rho, "tau": model.tau,
@@ -83,6 +84,7 @@ def _simulate(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
         "growth_rate": g, "growth_rate_sem": g_sem, "growth_rate_fits": fits,
         "fitted_replicates": n, "linear_rate": float(cmp.attrs["fastest_rate"]),
         "linear_fit": lf, "linear_fit_sem": lf_sem,
+        "meanfield_fit": mf_fit, "meanfield_fit_sem": mf_sem,
         "zeta_final_mean": float(z[:, -1].mean()),
         "events": ens.data["events"].values[:, -1], "seconds": seconds,
     }
@@ -93,8 +95,8 @@ def _simulate(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
     summary = (f"Model B on {model.graph.spec}: K={args.K}, rho={ens.rho:g}, tau={model.tau:g}, "
                f"kappa={model.kappa:g}, {len(z)} replicate(s), seed {ens.seed}\n"
                f"  growth rate of <|zeta|>: {fit}\n"
-               f"  linear theory from each run's start: {lf:.4g}; fastest mode "
-               f"{payload['linear_rate']:.4g}\n"
+               f"  from each run's own start, same window: linear theory {lf:.4g}, mean "
+               f"field {mf_fit:.4g}; fastest mode {payload['linear_rate']:.4g}\n"
                f"  {int(payload['events'].sum())} hops in {seconds:.2f} s")
     if args.out:
         summary += f"\n  saved to {payload['out']}"

@@ -152,9 +152,12 @@ class Patches:
         return simulate(self.graph, self.tau, self.kappa, K, rho, t_max, replicates, seed,
                         init=init, base_u=base_u, parameters=self.parameters, **kwargs)
 
-    def compare(self, ensemble: PatchesEnsemble) -> xr.Dataset:
-        """Fig. 4 on this graph: per replicate, ``<|zeta|>(t)`` of the run and of the linear
-        theory from the run's own start, and the fitted growth rates of both (same window)."""
+    def compare(self, ensemble: PatchesEnsemble, lower: float | None = None,
+                upper: float | None = None) -> xr.Dataset:
+        """Fig. 4 on this graph: per replicate, ``<|zeta|>(t)`` of the run, of the linear theory
+        (eq. P3) and of the mean field (eq. P1) from the run's own start, and the growth rate
+        fitted to each over the same window (by default from 5 times the start to 2% of
+        saturation, ``1 - rho``, as for the ring)."""
         import xarray as xr
 
         from .meanfield import fit_growth_rate
@@ -162,15 +165,23 @@ class Patches:
         t = ensemble.t
         z_sim = ensemble.zeta_abs_mean.values
         z_lin = np.empty_like(z_sim)
+        z_mf = np.empty_like(z_sim)
         for n, rep in enumerate(ensemble.data["replicate"].values):
             alpha0, beta0 = ensemble.densities(int(rep))
             z_lin[n] = self.linear_prediction(alpha0, beta0, t).zeta_abs_mean
-        hi = 0.02 * (1.0 - ensemble.rho)
-        fit_sim = np.array([fit_growth_rate(t, z, 5 * z[0], hi) for z in z_sim])
-        fit_lin = np.array([fit_growth_rate(t, zl, 5 * z[0], hi) for z, zl in zip(z_sim, z_lin)])
+            z_mf[n] = self.mean_field(alpha0, beta0, float(t[-1]), t_eval=t).zeta_abs_mean
+        hi = 0.02 * (1.0 - ensemble.rho) if upper is None else upper
+
+        def fits(curves: np.ndarray) -> np.ndarray:
+            return np.array([fit_growth_rate(t, c, 5 * z[0] if lower is None else lower, hi)
+                             for z, c in zip(z_sim, curves)])
+
         ds = xr.Dataset({"zeta_sim": (("replicate", "t"), z_sim),
                          "zeta_linear": (("replicate", "t"), z_lin),
-                         "fit_sim": ("replicate", fit_sim), "fit_linear": ("replicate", fit_lin)},
+                         "zeta_meanfield": (("replicate", "t"), z_mf),
+                         "fit_sim": ("replicate", fits(z_sim)),
+                         "fit_linear": ("replicate", fits(z_lin)),
+                         "fit_meanfield": ("replicate", fits(z_mf))},
                         coords={"replicate": ensemble.data["replicate"].values, "t": t},
                         attrs=dict(ensemble.data.attrs))
         ds.attrs["fastest_rate"] = self.rates(ensemble.rho, n_modes=2).fastest_rate
