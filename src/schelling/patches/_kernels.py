@@ -24,13 +24,13 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _theta(x, kappa):
     # (1 + tanh(2x/kappa))/2 as a logistic: keeps acceptance probabilities down to 1e-308
     return 1.0 / (1.0 + math.exp(-4.0 * x / kappa))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _leaf(k, indptr, indices, inv_deg, a, b, accA, accB):
     s = 0.0
     for e in range(indptr[k], indptr[k + 1]):
@@ -40,7 +40,7 @@ def _leaf(k, indptr, indices, inv_deg, a, b, accA, accB):
     return s * inv_deg[k]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _set_leaf(tree, M, k, value):
     node = M + k
     tree[node] = value
@@ -50,7 +50,7 @@ def _set_leaf(tree, M, k, value):
         node //= 2
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _refresh_pair(k, m, indptr, indices, inv_deg, a, b, accA, accB, tree, M):
     # the leaves that changed: every neighbour of k (m among them) and of m (k among them),
     # each once
@@ -68,7 +68,7 @@ def _refresh_pair(k, m, indptr, indices, inv_deg, a, b, accA, accB, tree, M):
             _set_leaf(tree, M, j, _leaf(j, indptr, indices, inv_deg, a, b, accA, accB))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _update_patch(k, kind, Kcap, ratio, a, b, thA, thB, accA, accB, tau, kappa):
     # kind 0: a[k] changed (so may a B enter?), 1: b[k] changed, 2: both (set-up)
     if kind != 0:
@@ -80,7 +80,7 @@ def _update_patch(k, kind, Kcap, ratio, a, b, thA, thB, accA, accB, tau, kappa):
     accB[k] = (v * thB[k]) * ratio[k]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _record(r, a, b, events, out_a, out_b, out_events):
     for k in range(a.shape[0]):
         out_a[r, k] = a[k]
@@ -88,7 +88,7 @@ def _record(r, a, b, events, out_a, out_b, out_events):
     out_events[r] = events
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _pick_channel(k, x, indptr, indices, inv_deg, a, b, accA, accB):
     """The channel of patch k that the remainder x falls in: (type 0=A/1=B, destination)."""
     start, stop = indptr[k], indptr[k + 1]
