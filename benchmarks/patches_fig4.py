@@ -59,7 +59,7 @@ def main() -> None:
               f"{r['fastest_rate']:8.4f} {r['bipartite']!s:>9s} {r['seconds']:6.1f}")
     out = {"machine": {"platform": platform.platform(), "processor": platform.processor(),
                        "cpus": os.cpu_count(), "python": platform.python_version(),
-                       "note": "shared with other jobs; times are indicative only"},
+                       "note": "a busy machine (other jobs running); times are indicative only"},
            "schelling_version": sg.__version__,
            "parameters": {"rho": 0.1, "tau": 0.45, "kappa": 0.1, "K": K}, "rows": rows}
     path = Path(__file__).parent / "results" / "patches_fig4.json"

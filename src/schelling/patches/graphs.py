@@ -494,7 +494,7 @@ def chicago(capacity: Any = None) -> Graph:
 # the one entry point
 # ---------------------------------------------------------------------------------------
 _SIZE = re.compile(r"^(\d+)x(\d+)$")
-SPECS = ("ring:N", "path:N", "square:NxM", "square-free:NxM", "moore:NxM", "moore-free:NxM",
+GRAPH_SPECS = ("ring:N", "path:N", "square:NxM", "square-free:NxM", "moore:NxM", "moore-free:NxM",
          "triangular:NxM", "hexagonal:NxM", "petersen", "file:PATH", "chicago")
 
 
@@ -522,7 +522,7 @@ def _from_spec(spec: str, capacity: Any) -> Graph:
                                  f"a -free variant")
         g = lattice(kind, int(m.group(1)), int(m.group(2)), periodic=not free)
         return g.with_capacity(capacity)
-    raise SchellingError(f"unknown graph spec {spec!r}; known: {', '.join(SPECS)}")
+    raise SchellingError(f"unknown graph spec {spec!r}; known: {', '.join(GRAPH_SPECS)}")
 
 
 def make_graph(graph: Any, capacity: Any = None) -> Graph:
@@ -540,5 +540,5 @@ def make_graph(graph: Any, capacity: Any = None) -> Graph:
     if isinstance(graph, Mapping | list | tuple):
         return from_adjacency(graph, capacity=capacity)
     raise SchellingError(f"cannot make a graph of patches from {type(graph).__name__}: give a "
-                         f"spec string ({', '.join(SPECS)}), a networkx graph, a libpysal "
+                         f"spec string ({', '.join(GRAPH_SPECS)}), a networkx graph, a libpysal "
                          f"weights object or an adjacency list")
