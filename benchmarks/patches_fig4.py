@@ -1,8 +1,11 @@
 """Fig. 4 of the paper on other graphs: the fitted growth rate of <|zeta|> in exact runs of
 Model B against the linear theory (eq. P3) from each run's own start, and the fastest mode.
 
-Fig. 4's parameters (K = 1e6, rho = 0.1, kappa = 0.1, tau = 0.45) on small tori. Prints a
-table and writes benchmarks/results/patches_fig4.json (with the machine described).
+Fig. 4's parameters (K = 1e6, rho = 0.1, kappa = 0.1, tau = 0.45) on small tori and on
+Chicago's map, from random cities; the rates are fitted over the same window (5 times the start
+to 2% of saturation) to the runs, to the linear theory and to the mean field from each run's own
+start. Prints a table and writes benchmarks/results/patches_fig4.json (with the machine
+described).
 
     nice -n 10 .venv/bin/python benchmarks/patches_fig4.py
 """
@@ -20,7 +23,9 @@ import numpy as np
 
 import schelling as sg
 
-GRAPHS = ["ring:10", "square:4x4", "hexagonal:4x4", "triangular:6x3", "moore:4x4", "chicago"]
+#: (graph, replicates): the map has 77 patches, so fewer runs of it
+GRAPHS = [("ring:10", 6), ("square:4x4", 6), ("hexagonal:4x4", 6), ("triangular:6x3", 6),
+          ("moore:4x4", 6), ("chicago", 3)]
 
 
 def run(spec: str, K: int, replicates: int, t_max: float, seed: int) -> dict:
@@ -30,7 +35,8 @@ def run(spec: str, K: int, replicates: int, t_max: float, seed: int) -> dict:
     seconds = time.perf_counter() - start
     cmp = model.compare(ens)
     fs, fl = cmp["fit_sim"].values, cmp["fit_linear"].values
-    ok = np.isfinite(fs) & np.isfinite(fl)
+    fm = cmp["fit_meanfield"].values
+    ok = np.isfinite(fs) & np.isfinite(fl) & np.isfinite(fm)
     n = int(ok.sum())
 
     def sem(x: np.ndarray) -> float:
@@ -41,6 +47,7 @@ def run(spec: str, K: int, replicates: int, t_max: float, seed: int) -> dict:
             "t_max": t_max, "growth_rate": float(fs[ok].mean()), "growth_rate_sem": sem(fs[ok]),
             "linear_fit": float(fl[ok].mean()), "linear_fit_sem": sem(fl[ok]),
             "paired_difference": float(d.mean()), "paired_difference_sem": sem(d),
+            "meanfield_fit": float(fm[ok].mean()), "meanfield_fit_sem": sem(fm[ok]),
             "fastest_rate": float(cmp.attrs["fastest_rate"]),
             "bipartite": model.graph.bipartite,
             "events": int(ens.data["events"].values[:, -1].sum()), "seconds": seconds}
@@ -48,14 +55,14 @@ def run(spec: str, K: int, replicates: int, t_max: float, seed: int) -> dict:
 
 def main() -> None:
     K = int(float(sys.argv[1])) if len(sys.argv) > 1 else 10**6
-    replicates = int(sys.argv[2]) if len(sys.argv) > 2 else 6
-    rows = [run(g, K, replicates, 6.0, 2026) for g in GRAPHS]
-    print(f"{'graph':16s} {'sim fit':>16s} {'linear fit':>16s} {'sim - linear':>16s} "
-          f"{'fastest':>8s} {'bipartite':>9s} {'s':>6s}")
+    rows = [run(g, K, reps, 7.0, 2026) for g, reps in GRAPHS]
+    print(f"{'graph':16s} {'runs':>16s} {'linear theory':>16s} {'runs - linear':>16s} "
+          f"{'mean field':>16s} {'fastest':>8s} {'bipartite':>9s} {'s':>6s}")
     for r in rows:
         print(f"{r['graph']:16s} {r['growth_rate']:8.4f} ± {r['growth_rate_sem']:.4f} "
               f"{r['linear_fit']:8.4f} ± {r['linear_fit_sem']:.4f} "
               f"{r['paired_difference']:+8.4f} ± {r['paired_difference_sem']:.4f} "
+              f"{r['meanfield_fit']:8.4f} ± {r['meanfield_fit_sem']:.4f} "
               f"{r['fastest_rate']:8.4f} {r['bipartite']!s:>9s} {r['seconds']:6.1f}")
     out = {"machine": {"platform": platform.platform(), "processor": platform.processor(),
                        "cpus": os.cpu_count(), "python": platform.python_version(),

@@ -18,7 +18,7 @@ is bipartite.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -30,6 +30,7 @@ from scipy.sparse.linalg import LinearOperator, eigs
 from scipy.special import expit
 
 from ..errors import SchellingError
+from ..results import provenance as make_provenance
 from ..validation import check_rho
 from .meanfield import BaseState, Operators, base_state, theta, theta_prime
 
@@ -108,6 +109,7 @@ class ModeRates:
     modes_gamma: np.ndarray
     imag_max: float
     method: str
+    provenance: dict[str, Any] = field(default_factory=dict)
 
     @property
     def rho(self) -> float:
@@ -138,9 +140,11 @@ class ModeRates:
              "shape_gamma": (("patch", "mode_gamma"), self.modes_gamma),
              "base_state": ("patch", self.base.u)},
             coords={"mode_zeta": np.arange(nz), "mode_gamma": np.arange(ng)},
-            attrs={"rho": self.rho, "tau": self.tau, "kappa": self.kappa,
-                   "fastest_rate": self.fastest_rate, "fastest_field": self.fastest_field,
-                   "method": self.method},
+            attrs=make_provenance(model="patches", engine=f"linear-P3-{self.method}",
+                             parameters={**self.provenance, "rho": self.rho, "tau": self.tau,
+                                         "kappa": self.kappa},
+                             fastest_rate=self.fastest_rate,
+                             fastest_field=self.fastest_field),
         )
 
 
@@ -153,7 +157,8 @@ def _normalise(vecs: np.ndarray) -> np.ndarray:
 
 
 def mode_rates(ops: Operators, tau: float, kappa: float, rho: float,
-               n_modes: int | None = None) -> ModeRates:
+               n_modes: int | None = None, provenance: dict[str, Any] | None = None
+               ) -> ModeRates:
     """The rates and shapes of the modes of eq. (P3) about the base state at ``rho``.
 
     Every mode for graphs up to :data:`DENSE_MAX` patches (dense eigen-decomposition);
@@ -170,7 +175,8 @@ def mode_rates(ops: Operators, tau: float, kappa: float, rho: float,
     return ModeRates(base=base, tau=tau, kappa=kappa, rate_zeta=vz.real, rate_gamma=vs.real,
                      modes_zeta=_normalise(Vz), modes_gamma=_normalise(Vs),
                      imag_max=float(max(np.abs(vz.imag).max(), np.abs(vs.imag).max())),
-                     method="dense" if k is None else f"arpack-{k}")
+                     method="dense" if k is None else f"arpack-{k}",
+                     provenance=dict(provenance or {}))
 
 
 def walk_spectrum(ops: Operators) -> np.ndarray:

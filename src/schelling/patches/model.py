@@ -107,10 +107,12 @@ class Patches:
 
     # ---- linear theory (eq. P3) -----------------------------------------------------------
     def rates(self, rho: float, n_modes: int | None = None) -> ModeRates:
-        """Every mode's growth rate and shape about the base state (eq. (P3))."""
+        """Every mode's growth rate and shape about the base state (eq. (P3));
+        ``.to_xarray()`` carries the graph and the parameters."""
         from .linear import mode_rates
 
-        return mode_rates(self.operators, self.tau, self.kappa, rho, n_modes)
+        return mode_rates(self.operators, self.tau, self.kappa, rho, n_modes,
+                          provenance={**self.parameters, "graph_summary": self.graph.summary()})
 
     def laplacian_rates(self, rho: float) -> tuple[np.ndarray, np.ndarray]:
         """Regular graph, equal capacities: the rates from the spectrum of ``I - P``."""
@@ -146,8 +148,13 @@ class Patches:
         """Exact rejection-free simulation; see :func:`schelling.patches.stochastic.simulate`.
 
         ``init="base"`` places the agents at the base state's occupancy (random types)."""
+        from .params import PARAMETERS
         from .stochastic import simulate
 
+        given = {"K": K, "t_max": t_max, "replicates": replicates, "init": init}
+        if rho is not None:
+            given["rho"] = rho
+        PARAMETERS.select(*given).check(given)
         base_u = self.base_state(rho).u if init == "base" and rho is not None else None
         return simulate(self.graph, self.tau, self.kappa, K, rho, t_max, replicates, seed,
                         init=init, base_u=base_u, parameters=self.parameters, **kwargs)
