@@ -7,7 +7,7 @@ to 2% of saturation) to the runs, to the linear theory and to the mean field fro
 start. Prints a table and writes benchmarks/results/patches_fig4.json (with the machine
 described).
 
-    nice -n 10 .venv/bin/python benchmarks/patches_fig4.py
+    nice -n 10 .venv/bin/python benchmarks/measure_patches_fig4.py
 """
 
 from __future__ import annotations
