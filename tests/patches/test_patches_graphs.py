@@ -114,3 +114,16 @@ def test_a_file_that_is_not_a_graph(tmp_path):
             make_graph(f"file:{path}")
     with pytest.raises(SchellingError, match="no such graph file"):
         make_graph(f"file:{tmp_path / 'missing'}")
+
+
+def test_a_huge_lattice_is_refused_before_it_is_built():
+    with pytest.raises(SchellingError, match="at most"):
+        make_graph("square:100000x100000")
+
+
+def test_without_libpysal_the_map_names_the_extra(monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "libpysal", None)
+    with pytest.raises(SchellingError, match=r"pip install 'schelling\[maps\]'"):
+        make_graph("chicago")

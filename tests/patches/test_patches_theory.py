@@ -201,3 +201,23 @@ def test_the_boundary_on_an_irregular_graph_lies_above_the_rings():
     assert rho_star > ring + 0.05
     assert chicago.rates(rho_star - 0.01).fastest_rate > 0 > chicago.rates(rho_star + 0.01
                                                                            ).fastest_rate
+
+
+def test_from_the_perturbed_base_state_the_mean_field_grows_at_the_fastest_rate():
+    from schelling.patches.meanfield import fit_growth_rate
+
+    for spec in ("triangular:6x6", "chicago"):
+        model = Patches(spec, tau=TAU, kappa=KAPPA)
+        traj = model.mean_field(t_max=6.0, rho=0.1, epsilon=1e-7, dt=0.05)
+        z = traj.zeta_abs_mean
+        fit = fit_growth_rate(traj.t, z, 2 * z[0], 1e-4)
+        assert fit == pytest.approx(model.rates(0.1).fastest_rate, rel=1e-3)
+
+
+def test_regular_boundary_shortcut_is_the_jacobians():
+    from schelling.patches.linear import mode_rates
+
+    model = Patches("hexagonal:6x6", tau=TAU, kappa=KAPPA)
+    rho_star = model.stability_boundary()
+    assert mode_rates(model.operators, TAU, KAPPA, rho_star - 1e-4).fastest_rate > 0
+    assert mode_rates(model.operators, TAU, KAPPA, rho_star + 1e-4).fastest_rate < 0

@@ -256,8 +256,15 @@ def _read_numbers(path: Path) -> np.ndarray:
 # ---------------------------------------------------------------------------------------
 # built-in graphs (numpy only)
 # ---------------------------------------------------------------------------------------
+def _check_size(n: int, spec: str) -> None:
+    """Refuse a built-in graph too large to build, before anything is allocated."""
+    if n > MAX_PATCHES:
+        raise SchellingError(f"{spec} has {n} patches; at most {MAX_PATCHES} are supported")
+
+
 def ring(N: int) -> Graph:
     """The cycle 0-1-...-(N-1)-0 (Model B's ring); N >= 3."""
+    _check_size(N, f"ring:{N}")
     if N < 3:
         raise SchellingError(f"ring:N needs N >= 3 (two distinct neighbours); got N={N}")
     i = np.arange(N)
@@ -268,6 +275,7 @@ def ring(N: int) -> Graph:
 
 def path(N: int) -> Graph:
     """The path 0-1-...-(N-1); N >= 2."""
+    _check_size(N, f"path:{N}")
     i = np.arange(N - 1)
     return _finish(N, np.column_stack([i, i + 1]), f"path:{N}",
                    positions=np.column_stack([np.arange(N), np.zeros(N)]))
@@ -307,6 +315,7 @@ def lattice(kind: str, N: int, M: int, periodic: bool = True) -> Graph:
     the honeycomb as a brick wall) on an N x M torus (or with free edges: square, moore).
     Patch ``(x, y)`` is number ``x*M + y``."""
     spec = f"{kind}{'' if periodic else '-free'}:{N}x{M}"
+    _check_size(N * M, spec)
     if N * M < 2:
         raise SchellingError(f"{spec} has fewer than 2 patches")
     if kind == "hexagonal":

@@ -208,6 +208,11 @@ def stability_boundary(ops: Operators, tau: float, kappa: float,
     def rate(r: float) -> float:
         return mode_rates(ops, tau, kappa, r, n_modes=2).fastest_rate
 
+    if np.ptp(ops.degree) == 0 and np.ptp(ops.c) == 0:
+        # regular, equal capacities: the fastest rate has the sign of -D_zeta (D_gamma > 0)
+        def rate(r: float) -> float:
+            return -float(coefficients(r, tau, kappa)[0])
+
     values = np.array([rate(r) for r in rho])
     cross = np.flatnonzero((values[:-1] > 0) & (values[1:] <= 0))
     if not cross.size:

@@ -97,11 +97,19 @@ class Patches:
         mode = rates.modes_zeta[:, 0]
         return u + 0.5 * epsilon * mode, u - 0.5 * epsilon * mode
 
-    def mean_field(self, alpha0: Any, beta0: Any, t_max: float, **kwargs: Any
+    def mean_field(self, alpha0: Any = None, beta0: Any = None, t_max: float = 16.0, *,
+                   rho: float | None = None, epsilon: float = 1e-3, **kwargs: Any
                    ) -> PatchesTrajectory:
-        """Integrate eq. (P1); see :func:`schelling.patches.meanfield.integrate`."""
+        """Integrate eq. (P1) from ``(alpha0, beta0)``, or (when not given) from the base state
+        at ``rho`` perturbed by ``epsilon`` times its fastest zeta mode; see
+        :func:`schelling.patches.meanfield.integrate`."""
         from .meanfield import integrate
 
+        if alpha0 is None or beta0 is None:
+            if rho is None:
+                raise SchellingError("give the initial densities (alpha0, beta0) or rho (to "
+                                     "start from the perturbed base state)")
+            alpha0, beta0 = self.perturbed_base_state(rho, epsilon)
         return integrate(self.operators, self.tau, self.kappa, alpha0, beta0, t_max,
                          parameters=self.parameters, **kwargs)
 
