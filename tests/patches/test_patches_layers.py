@@ -6,7 +6,8 @@ from pathlib import Path
 import schelling.patches
 
 CORE = {"params", "seeds", "results", "validation", "errors", "progress"}
-OUTSIDE = {"numpy", "scipy", "xarray", "numba", "networkx", "libpysal", "__future__", "math",
+OUTSIDE = {"numpy", "scipy", "xarray", "numba", "networkx", "libpysal", "matplotlib",
+           "__future__", "math",
            "os", "re", "json", "collections", "dataclasses", "functools", "pathlib", "typing",
            "importlib", "warnings"}
 
