@@ -24,7 +24,8 @@ def test_the_run_is_the_librarys_run_and_plays_back(run):
     geometry = head["geometry"]
     assert head["kind"] == "map" and payload.dtype == np.dtype("<f4")
     assert len(geometry["centres"]) == 256 and len(geometry["edges"]) < 384  # no wrap edges
-    assert "geometry" not in run.frame()[0]  # sent once
+    run.advance(1)
+    assert "geometry" not in run.frame()[0]  # only the first record carries it
     run.advance(10**6)
     assert run.finished and run.t == pytest.approx(4.0)
     rows = run.observe()

@@ -2,7 +2,7 @@
 
 :class:`PatchesRun` computes the whole run at set-up with :meth:`Patches.simulate` (as the
 ring's run does) and the session plays its records back. Each frame is the densities
-``(alpha, beta)`` per patch (float32); the first frame after set-up also carries the geometry
+``(alpha, beta)`` per patch (float32); a frame of the run's first record also carries the geometry
 (patch centres and, for a map, its polygons, scaled into the unit square), which
 ``static/map.js`` keeps and draws, each patch coloured by its mix of A, B and vacancies.
 
@@ -95,7 +95,7 @@ class PatchesRun(Run):
         self._events = ds["events"].values
         self.engine = self.ensemble.data.attrs["engine"]
         self._cursor, self._observed = 0, -1
-        self._geometry_sent = False
+        self._geometry: dict[str, Any] | None = None
         alpha0, beta0 = self._a[0] / self._Ki, self._b[0] / self._Ki
         self._mf = self.patches.mean_field(alpha0, beta0, float(self._t[-1]), t_eval=self._t)
         self._lin = self.patches.linear_prediction(alpha0, beta0, self._t)
@@ -169,9 +169,10 @@ class PatchesRun(Run):
     def frame(self, unhappy: bool = False) -> tuple[dict[str, Any], np.ndarray]:
         alpha, beta = self._densities(self._cursor)
         head: dict[str, Any] = {"kind": "map", "n": self.patches.n}
-        if not self._geometry_sent:
-            head["geometry"] = self.geometry()
-            self._geometry_sent = True
+        if self._cursor == 0:  # the run's first record carries the geometry
+            if self._geometry is None:
+                self._geometry = self.geometry()
+            head["geometry"] = self._geometry
         return head, np.concatenate([alpha, beta]).astype("<f4")
 
     def film_state(self) -> int:

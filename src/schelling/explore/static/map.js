@@ -1,8 +1,9 @@
 // The map view of Model B on a 2D graph of patches (frames of kind "map").
 //
-// The first frame after set-up carries the geometry (patch centres in the unit square, and
-// either a map's polygons or a lattice's edges and cell size); later frames carry only the
-// densities alpha (first n floats) and beta (next n). Each patch is coloured by its mix of A,
+// A frame of the run's first record carries the geometry (patch centres in the unit square,
+// and either a map's polygons or a lattice's edges and cell size), which the page keeps
+// (mapGeometry: set it where frames arrive, as frames may be replaced before they are drawn);
+// every frame carries the densities alpha (first n floats) and beta (next n). Each patch is coloured by its mix of A,
 // B and vacancies, as explore/patches_run.py's mix_colours does for exported pictures.
 "use strict";
 
@@ -16,19 +17,23 @@ function mapColour(alpha, beta) {
   return `rgb(${Math.min(255, c[0])},${Math.min(255, c[1])},${Math.min(255, c[2])})`;
 }
 
-// head: {kind: "map", n, geometry?}; payload: Float32Array of 2n densities
-function drawMap(head, payload, canvas) {
+// head: {kind: "map", n, geometry?}; payload: Float32Array of 2n densities; the canvas is sized
+// to its box (a square, at most 720 CSS pixels)
+function drawMap(head, payload, canvas, box) {
   if (head.geometry) mapGeometry = head.geometry;
   const g = mapGeometry;
   if (!g) return;
   const f = payload instanceof Float32Array ? payload :
     new Float32Array(payload.buffer, payload.byteOffset, payload.byteLength / 4);
   const n = head.n;
-  const cssW = canvas.clientWidth || 600, cssH = canvas.clientHeight || 600;
+  const cssW = Math.min(((box || canvas.parentElement) || canvas).clientWidth || 600, 720);
+  const cssH = cssW;
   const dpr = window.devicePixelRatio || 1;
+  canvas.classList.add("smooth");
   if (canvas.width !== Math.round(cssW * dpr) || canvas.height !== Math.round(cssH * dpr)) {
     canvas.width = Math.round(cssW * dpr); canvas.height = Math.round(cssH * dpr);
   }
+  canvas.style.width = cssW + "px"; canvas.style.height = cssH + "px";
   const ctx = canvas.getContext("2d");
   ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
   ctx.clearRect(0, 0, cssW, cssH);
