@@ -90,13 +90,18 @@ def _simulate(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
     }
     if args.out:
         payload["out"] = str(ens.save(args.out))
-    fit = (f"{g:.4g} ± {g_sem:.2g} ({n} of {len(fits)} runs)" if n else
-           "none: fewer than 3 records in the exponential window (a longer --t-max)")
+    pm = f" ± {g_sem:.2g}" if n > 1 else ""
+    fit = (f"{g:.4g}{pm} ({n} of {len(fits)} runs)" if n else
+           "none: fewer than 3 records of <|zeta|> between 5x its start and 2% of saturation "
+           "(a longer --t-max; a larger --K starts smaller)")
+    def num(x: float) -> str:
+        return f"{x:.4g}" if np.isfinite(x) else "none (no fit)"
+
     summary = (f"Model B on {model.graph.spec}: K={args.K}, rho={ens.rho:g}, tau={model.tau:g}, "
                f"kappa={model.kappa:g}, {len(z)} replicate(s), seed {ens.seed}\n"
                f"  growth rate of <|zeta|>: {fit}\n"
-               f"  from each run's own start, same window: linear theory {lf:.4g}, mean "
-               f"field {mf_fit:.4g}; fastest mode {payload['linear_rate']:.4g}\n"
+               f"  from each run's own start, same window: linear theory {num(lf)}, mean "
+               f"field {num(mf_fit)}; fastest mode {payload['linear_rate']:.4g}\n"
                f"  {int(payload['events'].sum())} hops in {seconds:.2f} s")
     if args.out:
         summary += f"\n  saved to {payload['out']}"
