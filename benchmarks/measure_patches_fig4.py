@@ -24,8 +24,8 @@ import numpy as np
 import schelling as sg
 
 #: (graph, replicates): the map has 77 patches, so fewer runs of it
-GRAPHS = [("ring:10", 6), ("square:4x4", 6), ("hexagonal:4x4", 6), ("triangular:6x3", 6),
-          ("moore:4x4", 6), ("chicago", 3)]
+GRAPHS = [("ring:10", 12), ("square:4x4", 12), ("hexagonal:4x4", 12), ("triangular:6x3", 12),
+          ("moore:4x4", 12), ("chicago", 4)]
 
 
 def run(spec: str, K: int, replicates: int, t_max: float, seed: int) -> dict:
@@ -55,7 +55,9 @@ def run(spec: str, K: int, replicates: int, t_max: float, seed: int) -> dict:
 
 def main() -> None:
     K = int(float(sys.argv[1])) if len(sys.argv) > 1 else 10**6
-    rows = [run(g, K, reps, 7.0, 2026) for g, reps in GRAPHS]
+    # one seed per graph: the same seed would draw the same random cities on graphs of equal
+    # size (square and hexagonal 4x4), and their errors would not be independent
+    rows = [run(g, K, reps, 7.0, 2026 + k) for k, (g, reps) in enumerate(GRAPHS)]
     print(f"{'graph':16s} {'runs':>16s} {'linear theory':>16s} {'runs - linear':>16s} "
           f"{'mean field':>16s} {'fastest':>8s} {'bipartite':>9s} {'s':>6s}")
     for r in rows:

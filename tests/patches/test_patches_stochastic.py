@@ -148,3 +148,11 @@ def test_simulation_and_mean_field_agree_within_standard_errors(spec, capacity, 
     z_sim = ens.zeta_abs_mean.values[:, k]
     diff = z_sim - z_mf
     assert abs(diff.mean()) < 4 * diff.std(ddof=1) / math.sqrt(reps) + 1e-4
+
+
+def test_ten_thousand_patches():
+    model = Patches("square:100x100", tau=0.45, kappa=0.1)
+    ens = model.simulate(K=20, rho=0.1, t_max=0.2, dt=0.1, seed=1)
+    ds = ens.data
+    assert ds.sizes["patch"] == 10**4 and ds["events"].values[0, -1] > 1000
+    assert np.all(ds["a"].sum("patch") == type_count(ds["K_i"].values, 20, 0.1))
