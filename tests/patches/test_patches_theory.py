@@ -189,9 +189,12 @@ def test_what_grows_on_frustrated_lattices():
 
 
 def test_a_large_graph_uses_the_sparse_eigensolver():
-    rates = Patches("square:40x40", tau=TAU, kappa=KAPPA).rates(0.1)
+    model = Patches("square:40x40", tau=TAU, kappa=KAPPA)
+    rates = model.rates(0.1)
     assert rates.method.startswith("arpack")
     assert rates.fastest_rate == pytest.approx(0.8, abs=1e-8)
+    rz, _ = model.laplacian_rates(0.1)  # Lanczos on P for the extreme eigenvalues
+    assert np.allclose(rz[:3], rates.rate_zeta[:3], atol=1e-8)
 
 
 def test_the_boundary_on_an_irregular_graph_lies_above_the_rings():

@@ -179,19 +179,28 @@ def mode_rates(ops: Operators, tau: float, kappa: float, rho: float,
                      provenance=dict(provenance or {}))
 
 
-def walk_spectrum(ops: Operators) -> np.ndarray:
+def walk_spectrum(ops: Operators, k: int = 6) -> np.ndarray:
     """Eigenvalues of the random-walk Laplacian ``I - P`` of a regular graph, increasing
-    (``P = A/d`` is then symmetric)."""
+    (``P = A/d`` is then symmetric): all of them up to :data:`DENSE_MAX` patches, else the
+    ``k + 1`` smallest and the ``k`` largest (Lanczos, ``scipy.sparse.linalg.eigsh``)."""
+    from scipy.sparse.linalg import eigsh
+
     if np.ptp(ops.degree) != 0:
         raise SchellingError("the Laplacian route needs a regular graph (equal degrees)")
-    P = ops.P.toarray()
-    return np.sort(1.0 - np.linalg.eigvalsh(0.5 * (P + P.T)))
+    n = ops.c.shape[0]
+    P = 0.5 * (ops.P + ops.P.T)
+    if n <= DENSE_MAX:
+        return np.sort(1.0 - np.linalg.eigvalsh(P.toarray()))
+    top = eigsh(P, k=k + 1, which="LA", return_eigenvectors=False, tol=1e-12)
+    bottom = eigsh(P, k=k, which="SA", return_eigenvectors=False, tol=1e-12)
+    return np.sort(1.0 - np.concatenate([top, bottom]))
 
 
 def laplacian_rates(ops: Operators, tau: float, kappa: float, rho: float
                     ) -> tuple[np.ndarray, np.ndarray]:
     """On a regular graph with equal capacities: the rates ``-D_zeta lambda`` and
-    ``-D_gamma lambda`` over the non-zero eigenvalues ``lambda`` of ``I - P``, decreasing."""
+    ``-D_gamma lambda`` over the non-zero eigenvalues ``lambda`` of ``I - P``, decreasing
+    (on a large graph, over the extreme eigenvalues :func:`walk_spectrum` finds)."""
     if np.ptp(ops.c) != 0:
         raise SchellingError("the Laplacian route needs equal capacities")
     lam = walk_spectrum(ops)[1:]  # the zero eigenvalue is the conserved total
