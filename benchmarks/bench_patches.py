@@ -2,8 +2,9 @@
 
 1. On the ring (N = 10 and 100 patches, K = 1e5, Fig. 4's rho, tau, kappa) both engines make
    the same hops from the same seed (checked); the ratio of their CPU times per hop.
-2. Hops per CPU second of the graph engine on tori, the honeycomb, Chicago's map and a
-   100 x 100 torus (10^4 patches) at K = 1e6.
+2. Hops per CPU second of the graph engine on tori, the honeycomb and Chicago's map at
+   K = 1e6, and on a 100 x 100 torus (10^4 patches) at K = 5e4 (a random city must hold
+   fewer than 1e9 residences).
 
 Each time is the best of three identical runs (CPU time of this process: the machine may be
 shared). Prints a table and writes benchmarks/results/bench_patches.json.
@@ -76,28 +77,29 @@ def main() -> None:
     _ring_run(3, 100, 1.0)()
     ring_rows = []
     for N in (10, 100):
-        tg, eg, sg = _best(_graph_run(make_graph(f"ring:{N}"), 10**5, 4.0))
-        tr, er, sr = _best(_ring_run(N, 10**5, 4.0))
+        tg, eg, sg = _best(_graph_run(make_graph(f"ring:{N}"), 10**5, 2.0))
+        tr, er, sr = _best(_ring_run(N, 10**5, 2.0))
         ring_rows.append({"N": N, "K": 10**5, "hops": eg, "same_hops": bool(eg == er and
                                                                           np.array_equal(sg, sr)),
                           "graph_s": tg, "ring_s": tr, "ratio": tg / tr})
     speed_rows = []
-    for spec, t_max in (("square:8x8", 1.0), ("triangular:9x9", 1.0), ("hexagonal:8x8", 1.0),
-                        ("moore:8x8", 1.0), ("chicago", 1.0), ("square:100x100", 0.02)):
+    for spec, t_max in (("square:8x8", 0.25), ("triangular:9x9", 0.25), ("hexagonal:8x8", 0.25),
+                        ("moore:8x8", 0.25), ("chicago", 0.25), ("square:100x100", 0.1)):
         g = make_graph(spec)
-        t, ev, _ = _best(_graph_run(g, 10**6, t_max), repeats=1 if g.n > 1000 else 3)
-        speed_rows.append({"graph": spec, "patches": g.n, "K": 10**6, "t_max": t_max,
+        K = 10**6 if g.n < 1000 else 5 * 10**4  # a random city of < 1e9 residences
+        t, ev, _ = _best(_graph_run(g, K, t_max), repeats=1 if g.n > 1000 else 3)
+        speed_rows.append({"graph": spec, "patches": g.n, "K": K, "t_max": t_max,
                            "hops": ev, "cpu_s": t, "hops_per_s": ev / t})
     print("ring: graph engine vs ring engine (same seed, same hops)")
     print(f"{'N':>5s} {'hops':>10s} {'same':>5s} {'graph s':>8s} {'ring s':>8s} {'ratio':>6s}")
     for r in ring_rows:
         print(f"{r['N']:5d} {r['hops']:10d} {r['same_hops']!s:>5s} {r['graph_s']:8.3f} "
               f"{r['ring_s']:8.3f} {r['ratio']:6.2f}")
-    print("\ngraph engine, K = 1e6")
-    print(f"{'graph':16s} {'patches':>7s} {'hops':>10s} {'CPU s':>7s} {'hops/s':>10s}")
+    print("\ngraph engine")
+    print(f"{'graph':16s} {'patches':>7s} {'K':>8s} {'hops':>10s} {'CPU s':>7s} {'hops/s':>10s}")
     for r in speed_rows:
-        print(f"{r['graph']:16s} {r['patches']:7d} {r['hops']:10d} {r['cpu_s']:7.2f} "
-              f"{r['hops_per_s']:10.3g}")
+        print(f"{r['graph']:16s} {r['patches']:7d} {r['K']:8.0e} {r['hops']:10d} "
+              f"{r['cpu_s']:7.2f} {r['hops_per_s']:10.3g}")
     out = {"machine": {"platform": platform.platform(), "processor": platform.processor(),
                        "cpus": os.cpu_count(), "python": platform.python_version(),
                        "note": "a busy machine (other jobs running): CPU times of this "

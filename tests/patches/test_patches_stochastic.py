@@ -106,7 +106,8 @@ def test_seeds_replicates_provenance_and_round_trip(tmp_path):
     ({"K": 100, "rho": 0.1, "init": "nope"}, "init must be"),
     ({"K": 100, "rho": 0.1, "replicates": 0}, "replicates"),
     ({"K": 100, "rho": 0.1, "t_max": -1}, "t_max"),
-    ({"K": 100, "initial": ([1, 2], [0, 0])}, "one entry per patch")])
+    ({"K": 100, "initial": ([1, 2], [0, 0])}, "one entry per patch"),
+    ({"K": 3 * 10**8, "rho": 0.1}, "cannot be drawn exactly")])
 def test_bad_simulation_input(kwargs, message):
     with pytest.raises(SchellingError, match=message):
         Patches("ring:4", tau=0.45, kappa=0.1).simulate(**kwargs)

@@ -61,10 +61,24 @@ def type_count(Kcap: np.ndarray, K: int, rho: float) -> int:
     return round((1.0 - rho) / 2.0 * N * K * (float(Kcap.sum()) / (N * K)))
 
 
+#: numpy draws multivariate hypergeometric counts exactly only below this many residences
+MAX_RANDOM_CITY = 10**9
+
+
+def _check_drawable(Kcap: np.ndarray) -> None:
+    total = int(Kcap.sum())
+    if total >= MAX_RANDOM_CITY:
+        raise SchellingError(
+            f"a random city of {total:.3g} residences cannot be drawn exactly (numpy's "
+            f"hypergeometric draws stop below {MAX_RANDOM_CITY:.0e}): use a smaller K, or give "
+            f"the counts with initial=(a, b)")
+
+
 def random_city(Kcap: np.ndarray, K: int, rho: float, rng: np.random.Generator
                 ) -> tuple[np.ndarray, np.ndarray]:
     """Each type's agents placed uniformly over all residences (multivariate hypergeometric
     over patches; the ring's draws when all ``K_i = K``)."""
+    _check_drawable(Kcap)
     n = type_count(Kcap, K, rho)
     if n < 1:
         raise SchellingError(f"rho={rho} leaves no agents in a city of {int(Kcap.sum())} "
@@ -78,6 +92,7 @@ def base_city(Kcap: np.ndarray, K: int, rho: float, u: np.ndarray, rng: np.rando
               ) -> tuple[np.ndarray, np.ndarray]:
     """Agents placed at the base state's occupancy ``2 u_i K_i`` (rounded, largest remainders,
     so the total is exact), their types shuffled at random (hypergeometric)."""
+    _check_drawable(Kcap)
     n = type_count(Kcap, K, rho)
     want = 2.0 * u * Kcap * (2 * n) / np.sum(2.0 * u * Kcap)
     occ = np.floor(want).astype(np.int64)
@@ -181,6 +196,8 @@ def simulate(graph: Graph, tau: float, kappa: float, K: int, rho: float | None,
         rho = float(1.0 - (a0.sum() + b0.sum()) / Kcap.sum())
         init = "given"
     ids = _replicate_ids(replicates, first_replicate, replicate_ids)
+    if initial is None:
+        _check_drawable(Kcap)
     t = time_grid(t_max, dt, 160)
     N, nt = graph.n, len(t)
     check_memory(3 * 8.0 * len(ids) * nt * N, f"{len(ids)} replicates x {nt} records x {N} "
