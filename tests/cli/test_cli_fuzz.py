@@ -52,6 +52,9 @@ BASE: dict[str, list[str]] = {
     "lattice-phases": ["--rule", "gauvin", "--quick", "--L", "10", "--replicates", "1",
                        "--workers", "1", "--out", "{tmp}/lp"],
     "explore": ["--no-browser", "--port", "8765"],
+    "patches rates": ["--graph", "ring:4", "--rho", "0.1", "--tau", "0.45", "--kappa", "0.1"],
+    "patches simulate": ["--graph", "ring:4", "--K", "100", "--rho", "0.1", "--tau", "0.45",
+                         "--kappa", "0.1", "--t-max", "1"],
 }
 
 #: Commands that take the move-rule options (schelling.cli._rules).
@@ -174,7 +177,7 @@ def test_bad_numbers_give_one_line_and_status_2(command, option, tmp_path_factor
 
 @pytest.mark.parametrize("command", ["meanfield", "simulate wellmixed", "simulate lattice",
                                      "simulate ring", "ring stability", "ring meanfield",
-                                     "sweep run"])
+                                     "sweep run", "patches rates", "patches simulate"])
 def test_the_baselines_are_valid(command, tmp_path):
     """The cheap calls the bad values are put into run as they are (so a refusal above is
     the bad value's doing; the slower commands' baselines are run by their own tests)."""

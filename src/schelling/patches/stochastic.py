@@ -26,6 +26,8 @@ from .graphs import Graph
 from .meanfield import fit_growth_rate, time_grid
 
 ENGINE = "exact-rejection-free-step-process-graph"
+#: Most hops one call may make (about a day of one core at a few million hops a second).
+MAX_HOPS = 2e11
 INITS = ("random", "base")
 
 
@@ -43,9 +45,9 @@ def check_K(graph: Graph, K: Any, tau: float) -> tuple[int, np.ndarray]:
         raise SchellingError(f"K (residences per unit capacity) must be a positive integer; "
                              f"got K={K!r}")
     K = int(K)
-    Kcap = patch_sizes(graph, K)
-    check_at_most("sum of K_i", float(Kcap.sum()), 2.0**53,
+    check_at_most("sum of K_i", float(K) * float(graph.capacity.sum()), 2.0**53,
                   "step numbers are counted exactly in 64-bit floats and integers")
+    Kcap = patch_sizes(graph, K)
     small = int(Kcap.min())
     if small < 2 or tau * small < 1.0 or (1.0 - tau) * small < 1.0:
         raise SchellingError(f"K={K} is too small: the smallest patch holds K_i = {small} "
@@ -204,6 +206,11 @@ def simulate(graph: Graph, tau: float, kappa: float, K: int, rho: float | None,
                  "patches", "record less often (a larger dt) or run fewer replicates")
     total = int(Kcap.sum())
     check_steps(float(total) * t[-1], f"a run of {t[-1]:g} time units of {total} steps")
+    hops = t[-1] * total * rho * (1.0 - rho) * len(ids)  # at most (every move accepted)
+    if not hops <= MAX_HOPS:
+        raise SchellingError(f"these runs could make up to {hops:.2g} hops, more than the "
+                             f"{MAX_HOPS:.0e} (about a day of one core) a call may make; "
+                             f"lower t_max, K or the replicates")
     record_steps = np.floor(t * total + 1e-9).astype(np.int64)
     used = resolve_seed(seed)
     A = np.empty((len(ids), nt, N), dtype=np.int64)
