@@ -55,6 +55,9 @@ BASE: dict[str, list[str]] = {
     **{f"study {name}": ["--quick"] for name in ("finite-cities", "lattice-phases-gauvin",
                                                  "lattice-jamming", "rule-variants",
                                                  "phase-diagram", "activation")},
+    "patches rates": ["--graph", "ring:4", "--rho", "0.1", "--tau", "0.45", "--kappa", "0.1"],
+    "patches simulate": ["--graph", "ring:4", "--K", "100", "--rho", "0.1", "--tau", "0.45",
+                         "--kappa", "0.1", "--t-max", "1"],
 }
 
 #: Commands that take the move-rule options (schelling.cli._rules).
@@ -177,7 +180,7 @@ def test_bad_numbers_give_one_line_and_status_2(command, option, tmp_path_factor
 
 @pytest.mark.parametrize("command", ["meanfield", "simulate wellmixed", "simulate lattice",
                                      "simulate ring", "ring stability", "ring meanfield",
-                                     "sweep run"])
+                                     "sweep run", "patches rates", "patches simulate"])
 def test_the_baselines_are_valid(command, tmp_path):
     """The cheap calls the bad values are put into run as they are (so a refusal above is
     the bad value's doing; the slower commands' baselines are run by their own tests)."""
