@@ -20,7 +20,9 @@ from ..errors import SchellingError
 from ..patches import Patches
 from .render import RING_VACANT, _rgb
 from .runs import Run, fmt
-from .schema import _SEED, COLOUR_A, COLOUR_B, SERIES, THEORY, Curve, ModelSchema, Param, Plot
+from ..patches import params as _patches_params
+from .schema import COLOUR_A, COLOUR_B, SERIES, THEORY, Curve, ModelSchema, Param, Plot, \
+    _seed, control
 
 #: A run is computed whole at set-up: refuse those that would take many seconds.
 PATCHES_MAX_HOPS = 5e6
@@ -34,24 +36,25 @@ GRAPHS = (("square:16x16", "square torus 16 x 16 (bipartite)"),
           ("square-free:16x16", "square grid 16 x 16, free edges"),
           ("chicago", "Chicago's 77 community areas (queen contiguity)"))
 
+_P = _patches_params.PARAMETERS
+
 PATCHES_SCHEMA = ModelSchema(
     name="patches",
     title="Model B on a map (graph of patches)",
     params=(
-        Param("graph", "graph", "choice", "square:16x16", choices=GRAPHS),
-        Param("K", "K (residences per patch)", "int", 10_000, minimum=100,
-              maximum=1_000_000, log=True),
-        Param("rho", "rho (vacancy density)", "float", 0.1, minimum=0.01, maximum=0.95,
-              step=0.01),
-        Param("tau", "tau = T/K_j", "float", 0.45, minimum=0.01, maximum=0.99, step=0.01),
-        Param("kappa", "kappa (smoothing)", "float", 0.1, minimum=0.001, maximum=1.0,
-              step=0.001),
-        Param("init", "start", "choice", "random",
-              choices=(("random", "random city (agents placed uniformly)"),
-                       ("base", "the base state's occupancy, random types"))),
-        Param("t_max", "t_max", "float", 10.0, minimum=0.1, maximum=100.0, step=0.1,
-              help="the run is computed to t_max at set-up, then played"),
-        _SEED,
+        Param("graph", "graph", "choice", "square:16x16", choices=GRAPHS,
+              help="the graphs the explorer draws as maps (any graph: schelling patches)"),
+        control(_P["K"], default=10_000, minimum=100, maximum=1_000_000, log=True, help=""),
+        control(_P["rho"], default=0.1, minimum=0.01, maximum=0.95, step=0.01, help=""),
+        control(_P["tau"], label="tau = T/K_j", default=0.45, minimum=0.01, maximum=0.99,
+                step=0.01, help=""),
+        control(_P["kappa"], default=0.1, minimum=0.001, maximum=1.0, step=0.001, help=""),
+        control(_P["init"], label="start", default="random",
+                choices={"random": "random city (agents placed uniformly)",
+                         "base": "the base state's occupancy, random types"}, help=""),
+        control(_P["t_max"], default=10.0, minimum=0.1, maximum=100.0, step=0.1,
+                help="the run is computed to t_max at set-up, then played"),
+        _seed(),
     ),
     plots=(
         Plot("zeta", "<|zeta|>(t) = mean |alpha - beta|", "<|zeta|>",
