@@ -18,11 +18,21 @@ import numpy as np
 
 from ..errors import SchellingError
 from ..patches import Patches
+from ..patches import params as _patches_params
 from .render import RING_VACANT, _rgb
 from .runs import Run, fmt
-from ..patches import params as _patches_params
-from .schema import COLOUR_A, COLOUR_B, SERIES, THEORY, Curve, ModelSchema, Param, Plot, \
-    _seed, control
+from .schema import (
+    COLOUR_A,
+    COLOUR_B,
+    SERIES,
+    THEORY,
+    Curve,
+    ModelSchema,
+    Param,
+    Plot,
+    _seed,
+    control,
+)
 
 #: A run is computed whole at set-up: refuse those that would take many seconds.
 PATCHES_MAX_HOPS = 5e6
