@@ -272,6 +272,24 @@ def _crossing_error(rho: np.ndarray, mean: np.ndarray, sem: np.ndarray, level: f
     return float(math.hypot(d_lo * sem[i], d_hi * sem[i + 1]))
 
 
+def interpolation_bias(rho: np.ndarray, mean: np.ndarray, level: float, i: int) -> float:
+    """How far the linear crossing of ``level`` between grid points i and i+1 can be from the
+    crossing of a smooth curve through the data: the distance to the crossing of the cubic
+    through the four nearest grid points (a quadratic where only three exist), within the
+    same interval. The straight line is exact only for a straight curve; this estimates the
+    bias its curvature leaves, which no number of runs removes."""
+    lo, hi = max(0, i - 1), min(len(rho), i + 3)
+    if hi - lo < 3:
+        return math.nan
+    x, y = rho[lo:hi], mean[lo:hi] - level
+    linear = rho[i] + (mean[i] - level) * (rho[i + 1] - rho[i]) / (mean[i] - mean[i + 1])
+    roots = np.roots(np.polyfit(x - rho[i], y, len(x) - 1)) + rho[i]
+    inside = [r.real for r in roots if abs(r.imag) < 1e-12 and rho[i] <= r.real <= rho[i + 1]]
+    if not inside:
+        return math.nan
+    return float(min(abs(r - linear) for r in inside))
+
+
 def _lattice_row(s: dict[str, Any]) -> Row:
     rho = np.asarray(s["rho_lattice"], dtype=float)
     mean = np.asarray(s["x_lattice_mean"], dtype=float)
@@ -290,18 +308,24 @@ def _lattice_row(s: dict[str, Any]) -> Row:
     lo, hi = float(rho[jammed.max()]), float(rho[after.min()])
     cross = s["lattice_transition"]
     i = int(np.searchsorted(rho, cross) - 1) if _finite(cross) else -1
-    err = (_crossing_error(rho, mean, sem, level, i) if 0 <= i < len(rho) - 1
-           else math.nan)
+    runs = (_crossing_error(rho, mean, sem, level, i) if 0 <= i < len(rho) - 1
+            else math.nan)
+    bias = interpolation_bias(rho, mean, level, i) if 0 <= i < len(rho) - 1 else math.nan
+    err = math.hypot(runs, bias) if _finite(bias) else runs
     differs = not lo <= rc <= hi
     return Row("lattice_transition", "1", quantity, paper,
                f"jams up to ρ = {lo:g}, segregates from ρ = {hi:g}: ρ_lattice in ({lo:g}, "
-               f"{hi:g}); mean x falls through {level} at ρ = {_g(cross, 4)} ± {_g(err, 1)}",
+               f"{hi:g}); mean x falls through {level} at ρ = {_g(cross, 4)} ± {_g(err, 1)} "
+               f"(runs {_g(runs, 1)}, interpolation {_g(bias, 1)})",
                agrees=differs,
                tolerance=f"each mean more than {k:.2f} s.e. (Student t, two-sided "
                          f"{TAIL:.2%} over {len(rho)} points) above or below x = {level}; "
                          "it differs if ρ_c lies outside that interval",
                note=f"ρ_c = {rc:.4f} of the theory lies {'outside' if differs else 'inside'} "
-                    "it; the ± of the crossing is from the runs, within the grid interval",
+                    "it; the ± of the crossing adds the runs' standard error and the "
+                    "linear interpolation's bias (its distance to the cubic through the four "
+                    f"nearest grid points); a periodic L = {s['lattice_L']} city, criterion "
+                    "x = 1/4, not the frozen-half criterion of docs/lattice-phases.md",
                ours_value=cross, ours_uncertainty=err)
 
 
