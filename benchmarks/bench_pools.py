@@ -2,10 +2,10 @@
 
 Fig. 4's tasks (and Fig. 1's) used to run on a ``ProcessPoolExecutor`` of their own (the
 platform's default start method, ``fork`` on Linux); they now run through
-:func:`schelling.sweep.runners.map_calls` (``forkserver`` workers that start with the sweep
-registry imported and exit when the runner dies, or Dask). Both pools run the same calls
-here, side by side in one run: Model B simulations of the quick Fig. 4 size (one per seed),
-and the same results come back from both (checked).
+:func:`schelling.sweep.runners.map_calls`: by default the platform's start method too, or, as
+for sweeps, ``forkserver`` workers that start from a server with the modules imported. The pools
+run the same calls here, side by side in one run: Model B simulations (one per seed), and the
+same results come back from each (checked).
 
     python benchmarks/bench_pools.py [--tasks 8] [--workers 2]
 
@@ -28,10 +28,10 @@ from schelling.sweep.runners import map_calls
 
 
 def ring_run(seed: int) -> float:
-    """One Model B run (N = 50 patches of K = 100, t = 4): its final <|zeta|>."""
+    """One Model B run (N = 50 patches of K = 100, t = 100): its final <|zeta|>."""
     from schelling import Ring
 
-    ens = Ring(50, 0.45, 0.1).simulate(100, 0.1, 4.0, replicates=1, seed=seed)
+    ens = Ring(50, 0.45, 0.1).simulate(100, 0.1, 100.0, replicates=1, seed=seed)
     return float(ens.zeta_abs_mean.values[0, -1])
 
 
@@ -42,9 +42,16 @@ def own_pool(seeds: list[int], workers: int) -> dict[int, float]:
 
 
 def runner_pool(seeds: list[int], workers: int) -> dict[int, float]:
-    """The sweep runner's pool (forkserver)."""
+    """The sweep runner's pool for plain calls (the platform's start method, as the figures)."""
     calls = [{"seed": s} for s in seeds]
     return {seeds[i]: r for i, r in map_calls(ring_run, calls, workers=workers)}
+
+
+def runner_forkserver(seeds: list[int], workers: int) -> dict[int, float]:
+    """The sweep runner's pool with the sweeps' start method (forkserver)."""
+    calls = [{"seed": s} for s in seeds]
+    return {seeds[i]: r for i, r in map_calls(ring_run, calls, workers=workers,
+                                               start_method="forkserver")}
 
 
 def main() -> None:
@@ -59,8 +66,9 @@ def main() -> None:
     serial = {s: ring_run(s) for s in seeds}
     t_serial = time.perf_counter() - t0
     rows = [{"pool": "in this process, one by one", "seconds": t_serial}]
-    for label, fn in (("own ProcessPoolExecutor (fork)", own_pool),
-                      ("sweep runner map_calls (forkserver)", runner_pool)):
+    for label, fn in (("own ProcessPoolExecutor (default: fork)", own_pool),
+                      ("sweep runner map_calls (default: fork)", runner_pool),
+                      ("sweep runner map_calls, forkserver", runner_forkserver)):
         t0 = time.perf_counter()
         got = fn(seeds, args.workers)
         seconds = time.perf_counter() - t0
@@ -69,13 +77,13 @@ def main() -> None:
         rows.append({"pool": label, "seconds": seconds})
     for row in rows:
         row["speedup_vs_serial"] = t_serial / row["seconds"]
-    own, runner = rows[1]["seconds"], rows[2]["seconds"]
+    own, runner, server = rows[1]["seconds"], rows[2]["seconds"], rows[3]["seconds"]
 
     print(f"{args.tasks} Model B runs, {args.workers} workers (results identical: checked)")
     print(f"{'pool':40s} {'seconds':>8s} {'vs serial':>10s}")
     for row in rows:
         print(f"{row['pool']:40s} {row['seconds']:8.2f} {row['speedup_vs_serial']:10.2f}")
-    print(f"sweep runner / own pool: {runner / own:.2f}")
+    print(f"sweep runner / own pool: {runner / own:.2f}; with forkserver: {server / own:.2f}")
     out = Path(__file__).parent / "results" / "bench_pools.json"
     out.parent.mkdir(exist_ok=True)
     out.write_text(json.dumps({
@@ -83,7 +91,7 @@ def main() -> None:
                     "platform": platform.platform(), "numpy": np.__version__,
                     "load_average_1min_at_end": os.getloadavg()[0]},
         "tasks": args.tasks, "workers": args.workers, "rows": rows,
-        "runner_over_own_pool": runner / own,
+        "runner_over_own_pool": runner / own, "forkserver_over_own_pool": server / own,
     }, indent=2))
     print(f"load average (1 min) at the end: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
     print(f"written {out}")

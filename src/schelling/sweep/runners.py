@@ -474,13 +474,17 @@ def _default_scheduler(workers: int | None, scheduler: str | None, client: Any) 
 
 def map_calls(func: Callable[..., Any], calls: Sequence[Mapping[str, Any]], *,
               workers: int | None = None, scheduler: str | None = None, client: Any = None,
-              preload: Sequence[str] = ()) -> Iterator[tuple[int, Any]]:
+              preload: Sequence[str] = (), start_method: str | None = None
+              ) -> Iterator[tuple[int, Any]]:
     """``func(**calls[i])`` for every ``i``, in parallel: ``(i, result)`` as each finishes.
 
     The backends of :func:`run` without its store: ``workers`` local processes (1: here, in
     order) or Dask (``scheduler=``/``client=``). ``func`` must be a module-level function; an
     error in a call is raised here. Nothing is seeded here: each call carries its own seed.
-    ``preload``: modules the calls need, imported once by the worker processes' server.
+    ``start_method``: of the local worker processes; by default the platform's (``fork`` on
+    Linux: the workers inherit what this process has loaded, numba's kernels included, which
+    for a figure's few large calls costs less than starting from a server); ``"forkserver"``
+    as for sweeps, with ``preload`` the modules its server imports.
     """
     scheduler = _default_scheduler(workers, scheduler, client)
     check_backend(workers, scheduler)
@@ -491,8 +495,9 @@ def map_calls(func: Callable[..., Any], calls: Sequence[Mapping[str, Any]], *,
                 yield i, func(**kwargs)
             return
         modules = [m for m in (func.__module__, *preload) if m != "__main__"]
-        pool = ProcessPoolExecutor(max_workers=min(workers, len(calls)),
-                                   mp_context=_mp_context(modules),
+        ctx = (_mp_context(modules) if start_method == "forkserver"
+               else multiprocessing.get_context(start_method))
+        pool = ProcessPoolExecutor(max_workers=min(workers, len(calls)), mp_context=ctx,
                                    initializer=_worker_init, initargs=(os.getpid(),))
         try:
             pending = {pool.submit(func, **kwargs): i for i, kwargs in enumerate(calls)}
