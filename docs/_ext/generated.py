@@ -44,6 +44,9 @@ SOURCES: dict[str, str] = {
     "performance.sweep": "benchmarks/tables.py:sweep_text",
     "performance.startup": "benchmarks/tables.py:startup_table",
     "finite-cities.activation": "schelling.studies.activation:page_table",
+    "lattice.jamming-setups": "schelling.studies.lattice_jamming:setups_table",
+    "report.summary": "schelling.report.pages:summary_table",
+    "report.fig3-exponent": "schelling.report.pages:fig3_exponent",
 }
 
 

@@ -65,7 +65,10 @@ class Report:
                 f"{self.inconsistent} inconsistent; {self.not_compared} not compared.")
 
     def to_dict(self) -> dict[str, Any]:
-        return {"created": self.created, "figures": self.figures,
+        from .. import __version__
+
+        return {"created": self.created, "schelling_version": __version__,
+                "figures": self.figures,
                 "agreed": self.agreed, "disagreed": self.disagreed,
                 "consistent": self.consistent, "inconsistent": self.inconsistent,
                 "not_compared": self.not_compared,

@@ -472,3 +472,49 @@ def twin_jamming(settings: TwinSettings = TWIN, *, seed: int = 2009,
     ds = xr.Dataset(data, coords={"boundary": bnds, "L": Ls,
                                   "geometry": np.arange(len(graph_rows))}, attrs=attrs)
     return TwinJamming(ds)
+
+
+# ---- where the twin lattice jams: one value per stated setup (generated on the pages) -----
+#: The study's shipped data (docs/images/lattice-phases-twin.nc) and the full report's
+#: numbers (docs/data/report.json), under the repository's root.
+SHIPPED = Path("docs") / "images" / "lattice-phases-twin.nc"
+REPORT = Path("docs") / "data" / "report.json"
+
+
+def _pm(value: float, err: float) -> str:
+    return f"{value:.4f} ± {err:.4f}" if math.isfinite(err) else f"{value:.4f}"
+
+
+def setups_table(root: str | Path = ".") -> str:
+    """Where the twin lattice (T = 3, Moore) jams, one row per setup (city size, edges,
+    criterion), from the shipped data: the report's x = 1/4 crossing (its ± adds the runs and
+    the interpolation's bias), and the frozen-half points of :func:`twin_jamming` with their
+    extrapolation in L. The criteria differ, so the rows are not estimates of one number."""
+    root = Path(root)
+    rows = ["| setup | criterion | ρ where it jams |", "|---|---|---|"]
+    report = root / REPORT
+    if report.exists():
+        data = json.loads(report.read_text(encoding="utf-8"))
+        row = next((r for r in data["rows"] if r["key"] == "lattice_transition"), None)
+        if row is not None and row.get("ours_value") is not None:
+            settings = json.loads(data["figures"].get("fig1", {}).get("parameters", "{}"))
+            rows.append(
+                f"| L = {settings.get('lattice_L', '?')}, periodic, t = "
+                f"{settings.get('lattice_t_max', '?'):g}, {settings.get('lattice_samples', '?')}"
+                f" cities a point, grid step 0.01 (`schelling reproduce`, Fig. 1) | mean x falls "
+                f"through 1/4 (linear crossing; ± the runs and the interpolation's bias) | "
+                f"{_pm(row['ours_value'], row.get('ours_uncertainty') or math.nan)} |")
+    with xr.open_dataset(root / SHIPPED) as ds:
+        params = json.loads(ds.attrs["parameters"])
+        ext = json.loads(ds.attrs["extrapolation"])
+        for boundary in ("periodic", "free"):
+            L = 100 if 100 in ds["L"].values else int(ds["L"].values[-1])
+            rc = float(ds["rho_c"].sel(boundary=boundary, L=L))
+            err = float(ds["rho_c_err"].sel(boundary=boundary, L=L))
+            rows.append(f"| L = {L}, {boundary}, t = {params['t_max']:g} | half the runs freeze "
+                        f"(logistic fit; ± bootstrap) | {_pm(rc, err)} |")
+        Ls = ds["L"].values
+        rows.append(f"| L → ∞ (fit over L = {Ls.min()}–{Ls.max()}, both edges, "
+                    f"χ²/dof = {ext['chi2_dof']:.2f}) | half the runs freeze | "
+                    f"{_pm(ext['rho_inf'], ext['rho_inf_err'])} |")
+    return "\n".join(rows) + "\n"
