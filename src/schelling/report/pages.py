@@ -43,7 +43,8 @@ def summary_table(root: str | Path = ".") -> str:
     """The report's rows: figure, quantity, the paper's number, ours, the tolerance, the
     verdict (a "no" in bold), with the run they come from."""
     data = load(root)
-    lines = ["| Fig. | quantity | paper | here | tolerance | verdict |", "|---|---|---|---|---|---|"]
+    lines = ["| Fig. | quantity | paper | here | tolerance | verdict |",
+             "|---|---|---|---|---|---|"]
     for r in data["rows"]:
         verdict = f"**{r['verdict']}**" if r.get("agrees") is False else r["verdict"]
         lines.append("| " + " | ".join(_cell(c) for c in (
