@@ -41,6 +41,12 @@ is vacant, the move is made with the rule's probability. One unit of time = L*L 
 uniformly random order; an activated agent that may leave (the rule's origin factor is not 0)
 draws an empty site uniformly and moves there with the rule's probability.
 
+Destinations (``destination=``, the gauvin preset only): ``"site"`` (the default) as above, the
+agent drawn with a site and moving iff the site is a vacancy that satisfies it; ``"choose"``: a
+step draws an agent uniformly, which moves to a vacancy drawn uniformly among those that satisfy
+it (its old site counted as vacant), else stays; one unit of time is then N_agents steps, one
+attempt per agent (Gauvin et al.'s Monte Carlo step; :mod:`._choose_kernels`).
+
 Edges are periodic by default or free (``boundary="free"``: no wrap-around, sites at the edge
 have fewer neighbours). The neighbourhood is Moore (the (2r+1)^2 - 1 sites within Chebyshev
 distance r) or von Neumann (within Manhattan distance r), of radius r = ``radius``.
@@ -70,11 +76,13 @@ Preset = Literal["twin", "gauvin", "classic"]
 Boundary = Literal["periodic", "free"]
 Neighbourhood = Literal["moore", "von_neumann"]
 Schedule = Literal["pairs", "sweep"]
+Destination = Literal["site", "choose"]
 
 RULES: tuple[str, ...] = ("twin", "gauvin", "classic")
 BOUNDARIES: tuple[str, ...] = ("periodic", "free")
 NEIGHBOURHOODS: tuple[str, ...] = ("moore", "von_neumann")
 SCHEDULES: tuple[str, ...] = ("pairs", "sweep")
+DESTINATIONS: tuple[str, ...] = ("site", "choose")
 
 #: The default threshold of each preset that takes one.
 DEFAULT_T: dict[str, float] = {"twin": 3, "gauvin": 0.5}
@@ -138,6 +146,10 @@ class Lattice:
     schedule:
         ``"pairs"`` or ``"sweep"``; default ``"sweep"`` for the classic preset, ``"pairs"``
         otherwise.
+    destination:
+        The gauvin preset's reading of "a vacancy where it would be satisfied": ``"site"``
+        (default; a step draws an agent and a site) or ``"choose"`` (a step draws an agent,
+        which picks uniformly among the vacancies that satisfy it); see the module docstring.
 
     >>> Lattice(100).n_neighbours
     8
@@ -156,6 +168,7 @@ class Lattice:
     wanted_count: int | None = None
     phi: float = _rules.DEFAULT_PHI
     schedule: Schedule | None = None
+    destination: Destination = "site"
 
     def __post_init__(self) -> None:
         rule = self.rule
@@ -206,6 +219,12 @@ class Lattice:
         if schedule not in SCHEDULES:
             raise SchellingError(f"schedule must be 'pairs' or 'sweep'; got schedule={schedule!r}")
         object.__setattr__(self, "schedule", schedule)
+        if self.destination not in DESTINATIONS:
+            raise SchellingError(f"destination must be 'site' or 'choose'; "
+                                 f"got destination={self.destination!r}")
+        if self.destination == "choose" and (rule != "gauvin" or schedule != "pairs"):
+            raise SchellingError("destination='choose' is a reading of the gauvin preset: it "
+                                 "takes rule='gauvin' (and its schedule, 'pairs')")
         self.tables  # noqa: B018  (the rule must fit this neighbourhood: fail now, not later)
 
     def _validate_rule_object(self) -> None:
@@ -374,6 +393,8 @@ class Lattice:
             text = f"classic ({want})"
         elif isinstance(self.rule, str):
             text = f"{self.rule} (T={self.T:g})"
+            if self.destination != "site":
+                text = f"{self.rule} (T={self.T:g}, destination={self.destination})"
         else:
             text = str(self.rule)
         return text if self.phi == _rules.DEFAULT_PHI else f"{text}, phi={self.phi:g}"
@@ -393,6 +414,7 @@ class Lattice:
             "wanted_count": self.wanted_count,
             "phi": self.phi,
             "schedule": self.schedule,
+            "destination": self.destination,
         }
 
     @property

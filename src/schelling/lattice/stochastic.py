@@ -2,7 +2,8 @@
 for every rule.
 
 Time: for the random-pair schedule one unit is L*L steps (each step draws two sites); for the
-sweep schedule one unit is one sweep (every agent activated once).
+sweep schedule one unit is one sweep (every agent activated once); for the gauvin preset's
+``destination="choose"`` one unit is N_agents steps (each draws an agent: one attempt per agent).
 
 Seeds follow the package contract (:mod:`schelling.seeds`): replicate ``i`` draws from
 ``replicate_rng(seed, i)`` alone, so ``first_replicate=i, replicates=1`` reruns it.
@@ -35,6 +36,7 @@ from ..progress import bar
 from ..results import InterfaceEnsemble, provenance
 from ..seeds import SeedLike, replicate_rng, resolve_seed
 from ..validation import check_lattice_simulation, check_rho
+from . import _choose_kernels as CK
 from . import _kernels as K
 from ._tables import MOVERS, ORIGIN_FREE, T_M, T_OCCUPIED, T_U, T_UNLIKE, T_W
 from .model import Lattice
@@ -140,6 +142,13 @@ class LatticeRun:
         self._tab = tab
         self._types = tab.type_of.astype(np.int8)  # for grid (np.take on int8: no cast after)
         self._sweep = lattice.scheme == "sweep"
+        self._choose = lattice.destination == "choose"
+        if self._choose:  # its frozen test needs d1 <= d0 (true of the gauvin rule)
+            if np.any(tab.d1 & ~tab.d0):
+                raise SchellingError(f"destination='choose' cannot run {lattice.rule_label}")
+            self._members = np.empty((2, lattice.n_sites), dtype=np.int64)
+            self._where = np.empty((2, lattice.n_sites), dtype=np.int64)
+            self._size = np.zeros(2, dtype=np.int64)
         self.steps_per_unit = 1 if self._sweep else lattice.n_sites
         dy, dx = lattice.offsets
         self._geometry = (lattice.L, lattice.periodic, np.ascontiguousarray(dy),
@@ -203,6 +212,11 @@ class LatticeRun:
             self._pos = np.flatnonzero(self._flat).astype(np.int64)
             self._order = np.arange(self.n_agents, dtype=np.int64)
             self._empties = np.flatnonzero(self._flat == 0).astype(np.int64)
+        if self._choose:  # the agents in site order; the sets of satisfying vacancies
+            self._pos = np.flatnonzero(self._flat).astype(np.int64)
+            self._n_of_type = np.array([nA, nB], dtype=np.int64)
+            CK.build_sets(self._cell, tab.d0, self._members, self._where, self._size)
+            self.steps_per_unit = self.n_agents
         self.steps = 0
         self.accepted = 0
         self.activations = 0
@@ -210,7 +224,10 @@ class LatticeRun:
         self.t_frozen = math.nan
         self._started = True
         v = K.verdict(self._tot, tab.mode, tab.uses_like, tab.n)
-        if v == K.UNKNOWN:
+        if self._choose:
+            v = K.ALIVE if CK.can_move(self._cell, self._n_of_type, L, periodic, dy, dx, tab.d1,
+                                       self._members, self._where, self._size) else K.FROZEN
+        elif v == K.UNKNOWN:
             v = K.FROZEN if sum(self._acceptable_scan()) == 0 else K.ALIVE
         if v == K.FROZEN:
             self.frozen, self.t_frozen = True, 0.0
@@ -241,6 +258,12 @@ class LatticeRun:
                                             *self._geometry, *rule, tab.mode, steps, self._rng,
                                             self._moves)
                 moved = int(self._moves[:done].sum())
+            elif self._choose:
+                L, periodic, dy, dx, radius, _ = self._geometry
+                moved, done, frozen = CK.run_choose(
+                    *state, self._pos, self._members, self._where, self._size,
+                    self._n_of_type, L, periodic, dy, dx, radius, tab.next, self._F, self._dF,
+                    tab.d0, tab.d1, tab.mode == MOVERS, steps, self._rng)
             else:
                 moved, done, frozen = K.run_pairs(*state, *self._geometry, *rule, tab.binary,
                                                   tab.mode, steps, self._rng)
@@ -383,7 +406,8 @@ S_SITE_BUDGET = 2e7
 
 
 def _schedule(lattice: Lattice, t_max: float, record_every: float | None,
-              snapshots: Sequence[float] | None, s_every: float | None = None) -> _Schedule:
+              snapshots: Sequence[float] | None, s_every: float | None = None,
+              steps_per_unit: int | None = None) -> _Schedule:
     sweep = lattice.scheme == "sweep"
     if not (isinstance(t_max, int | float | np.integer | np.floating)
             and not isinstance(t_max, bool)) or not math.isfinite(t_max) or t_max <= 0:
@@ -406,7 +430,7 @@ def _schedule(lattice: Lattice, t_max: float, record_every: float | None,
             "the sweep schedule counts time in whole sweeps: record_every must be an integer; "
             f"got {record_every}"
         )
-    unit = 1 if sweep else lattice.n_sites
+    unit = steps_per_unit or (1 if sweep else lattice.n_sites)
     n_rec = math.floor(t_max / record_every + 1e-9)
     t = np.arange(n_rec + 1) * float(record_every)
     if t[-1] < t_max - 1e-9 * t_max:
@@ -521,7 +545,7 @@ class LatticeEnsemble(InterfaceEnsemble):
     def lattice(self) -> Lattice:
         params = self.provenance["parameters"]
         keys = ("L", "T", "rule", "boundary", "neighbourhood", "radius", "wanted_share",
-                "wanted_count", "phi", "schedule")
+                "wanted_count", "phi", "schedule", "destination")
         return Lattice(**{k: params[k] for k in keys if k in params})
 
     @property
@@ -640,7 +664,8 @@ def simulate(
     replicates = int(reps.size)
     rho = check_rho(rho)
     NA, NB = agent_counts(lattice, rho)
-    sched = _schedule(lattice, t_max, record_every, snapshots, s_every)
+    sched = _schedule(lattice, t_max, record_every, snapshots, s_every,
+                      NA + NB if lattice.destination == "choose" else None)
     seed_used = resolve_seed(seed)
     runs: list[_Record] = []
     total = int(sched.boundaries[-1]) * replicates
@@ -683,9 +708,10 @@ def simulate(
               "s_every": sched.s_every, "replicates": int(replicates)}
     attrs = provenance(
         model="lattice", parameters=params, seed=seed_used,
-        engine=f"numba {lattice.scheme}",
+        engine="numba choose" if lattice.destination == "choose" else f"numba {lattice.scheme}",
         N_A=NA, N_B=NB,
         time_unit="sweeps over all agents" if lattice.scheme == "sweep"
+        else "N_agents agent draws (one attempt per agent)" if lattice.destination == "choose"
         else "L*L attempted moves",
         **lattice.rule_provenance,
     )
