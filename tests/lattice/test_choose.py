@@ -73,8 +73,9 @@ def run_choose(lat: Lattice, grid: np.ndarray, n_steps: int, rng: np.random.Gene
 
     Agents are numbered by their site in the initial city (row-major order); a step draws
     agent ``int(u N)``, and, if it has options, the option ``int(u n_options)``. After a move
-    the sets are recomputed from scratch and brought up to date entry by entry (type A then B,
-    sites in increasing order: removals swap in the last entry, insertions append), and the
+    the sets are recomputed from scratch and brought up to date entry by entry (the old site,
+    its neighbours, the new site, its neighbours, each once: removals swap in the last entry,
+    insertions append), and the
     city is checked for freezing by brute force over every (agent, vacancy) pair.
     """
     grid = np.array(grid, dtype=np.int8)
@@ -101,10 +102,17 @@ def run_choose(lat: Lattice, grid: np.ndarray, n_steps: int, rng: np.random.Gene
         pos[a] = j
         moves += 1
         fresh = satisfying_sets(lat, grid)
+        order = []  # i, its neighbours, j, its neighbours (offset order), each once
+        for c in (i, j):
+            for s in [c, *(a * L + b for a, b in ref.neighbours(lat, *divmod(c, L)))]:
+                if s not in order:
+                    order.append(s)
         for k in range(2):
             old = set(sets[k].items)
-            for s in sorted(old ^ fresh[k]):
-                (sets[k].remove if s in old else sets[k].add)(s)
+            assert (old ^ fresh[k]) <= set(order)  # nothing else changed
+            for s in order:
+                if (s in old) != (s in fresh[k]):
+                    (sets[k].remove if s in old else sets[k].add)(s)
         if ref.is_frozen(lat, grid):
             return grid, moves, step + 1, True
     return grid, moves, n_steps, False

@@ -11,9 +11,9 @@ Exact and O(1) a step. For each type X the kernel keeps the set S_X of vacancies
 an X agent *not* standing next to them (``d0[X, state]``), as an indexable set (``members[X,
 :size[X]]``, ``where[X, site]`` its index or -1): insertion, deletion (swap with the last) and a
 uniform draw are O(1). A move changes the neighbour counts of the mover's old and new sites and
-of their <= 2 x 8 neighbours, and only those, so only their membership is re-evaluated (type 0
-then type 1, sites in increasing order: the order of the set's entries is part of what the
-reference reproduces). The mover's own set is then exactly
+of their <= 2 x 8 neighbours, and only those, so only their membership is re-evaluated, in the
+order old site, its neighbours (in the order of the offsets), new site, its neighbours, each site
+once (the order of the set's entries is part of what the reference reproduces). The mover's own set is then exactly
 
     M = B + (S_X minus the vacancies next to it),
 
@@ -59,18 +59,34 @@ def build_sets(cell, d0, members, where, size):
 
 
 @njit(cache=True, inline="always")
-def _options(cell, i, X, L, periodic, dy, dx, d1, where, size, bsites, excl):
+def _neighbours(c, L, periodic, dy, dx, doff, radius, out):
+    """The neighbour sites of c into ``out`` (offset order, none beyond a free edge); returns
+    how many."""
+    y0 = c // L
+    x0 = c - y0 * L
+    m = 0
+    if radius <= y0 and y0 < L - radius and radius <= x0 and x0 < L - radius:
+        for k in range(dy.shape[0]):
+            out[m] = c + doff[k]
+            m += 1
+        return m
+    for k in range(dy.shape[0]):
+        u = _site(y0 + dy[k], x0 + dx[k], L, periodic)
+        if u >= 0:
+            out[m] = u
+            m += 1
+    return m
+
+
+@njit(cache=True, inline="always")
+def _options(cell, i, X, L, periodic, dy, dx, doff, radius, d1, where, bsites, excl, nb):
     """The mover at site i (type X) and its vacancies: fills ``bsites[:b]`` (neighbouring
     vacancies satisfying it, discounted) and ``excl[:e]`` (the set indices of S_X's entries
     next to it); returns (b, e). Its options number b + size[X] - e."""
-    y0 = i // L
-    x0 = i - y0 * L
     b = 0
     e = 0
-    for k in range(dy.shape[0]):
-        u = _site(y0 + dy[k], x0 + dx[k], L, periodic)
-        if u < 0:
-            continue
+    for k in range(_neighbours(i, L, periodic, dy, dx, doff, radius, nb)):
+        u = nb[k]
         cu = cell[u]
         if cu % 3 != 0:
             continue
@@ -84,49 +100,38 @@ def _options(cell, i, X, L, periodic, dy, dx, d1, where, size, bsites, excl):
 
 
 @njit(cache=True, inline="always")
-def _update_sets(cell, d0, members, where, size, sites, n_sites):
-    """Re-evaluate the membership of ``sites[:n_sites]`` (sorted here; duplicates once),
-    type 0 then type 1, in increasing site order."""
-    for a in range(1, n_sites):  # insertion sort, at most 18 entries
-        v = sites[a]
-        b = a - 1
-        while b >= 0 and sites[b] > v:
-            sites[b + 1] = sites[b]
-            b -= 1
-        sites[b + 1] = v
+def _update_site(cell, d0, members, where, size, u):
+    """Re-evaluate the membership of site u in both sets (remove: swap in the last entry;
+    insert: append)."""
+    c = cell[u]
     for X in range(2):
-        prev = -1
-        for a in range(n_sites):
-            u = sites[a]
-            if u == prev:
-                continue
-            prev = u
-            c = cell[u]
-            now = c % 3 == 0 and d0[X, c]
-            idx = where[X, u]
-            if idx >= 0 and not now:
-                last = members[X, size[X] - 1]
-                members[X, idx] = last
-                where[X, last] = idx
-                where[X, u] = -1
-                size[X] -= 1
-            elif idx < 0 and now:
-                members[X, size[X]] = u
-                where[X, u] = size[X]
-                size[X] += 1
+        now = c % 3 == 0 and d0[X, c]
+        idx = where[X, u]
+        if idx >= 0 and not now:
+            last = members[X, size[X] - 1]
+            members[X, idx] = last
+            where[X, last] = idx
+            where[X, u] = -1
+            size[X] -= 1
+        elif idx < 0 and now:
+            members[X, size[X]] = u
+            where[X, u] = size[X]
+            size[X] += 1
 
 
 @njit(cache=True)
-def can_move(cell, n_of_type, L, periodic, dy, dx, d1, members, where, size):
+def can_move(cell, n_of_type, L, periodic, dy, dx, radius, d1, members, where, size):
     """Is there an agent with a satisfying vacancy (a non-empty M)? Exact (module docstring;
     assumes d1 <= d0)."""
     nk = dy.shape[0]
-    return _can_move(cell, n_of_type, L, periodic, dy, dx, d1, members, where, size,
+    return _can_move(cell, n_of_type, L, periodic, dy, dx, dy * L + dx, radius, d1, members,
+                     where, size, np.empty(nk, dtype=np.int64), np.empty(nk, dtype=np.int64),
                      np.empty(nk, dtype=np.int64), np.empty(nk, dtype=np.int64))
 
 
 @njit(cache=True)
-def _can_move(cell, n_of_type, L, periodic, dy, dx, d1, members, where, size, bsites, excl):
+def _can_move(cell, n_of_type, L, periodic, dy, dx, doff, radius, d1, members, where, size,
+              bsites, excl, nb, nb2):
     nk = dy.shape[0]
     for X in range(2):
         s = size[X]
@@ -134,50 +139,51 @@ def _can_move(cell, n_of_type, L, periodic, dy, dx, d1, members, where, size, bs
             continue
         if s > nk:
             return True
-        v0 = members[X, 0]
-        y0 = v0 // L
-        x0 = v0 - y0 * L
+        m = _neighbours(members[X, 0], L, periodic, dy, dx, doff, radius, nb2)
         near = 0
-        for k in range(nk):
-            u = _site(y0 + dy[k], x0 + dx[k], L, periodic)
-            if u >= 0 and cell[u] % 3 == X + 1:
+        for k in range(m):
+            if cell[nb2[k]] % 3 == X + 1:
                 near += 1
         if n_of_type[X] > near:
             return True
-        for k in range(nk):
-            u = _site(y0 + dy[k], x0 + dx[k], L, periodic)
-            if u >= 0 and cell[u] % 3 == X + 1:
-                b, e = _options(cell, u, X, L, periodic, dy, dx, d1, where, size, bsites, excl)
+        for k in range(m):
+            u = nb2[k]
+            if cell[u] % 3 == X + 1:
+                b, e = _options(cell, u, X, L, periodic, dy, dx, doff, radius, d1, where,
+                                bsites, excl, nb)
                 if b + s - e > 0:
                     return True
     return False
 
 
 @njit(cache=True)
-def run_choose(cell, tot, pos, members, where, size, n_of_type, L, periodic, dy, dx, radius,
-               nxt, F, dF, d0, d1, track_movers, n_steps, rng):
+def run_choose(cell, tot, pos, members, where, size, n_of_type, stamp, L, periodic, dy, dx,
+               radius, nxt, F, dF, d0, d1, track_movers, n_steps, rng):
     """``n_steps`` steps of the choose reading (module docstring).
 
     ``pos[a]``: the site of agent a (updated as it moves); ``cell``, ``tot`` as in
-    :mod:`._kernels` (kept by its ``_move``). Returns ``(accepted, steps_done, frozen)``: the run
-    stops at the move after which no agent has a satisfying vacancy (``steps_done`` counts the
-    steps up to it); ``steps_done < n_steps`` only if frozen.
+    :mod:`._kernels` (kept by its ``_move``); ``stamp``: int64 per site, scratch (marks the
+    sites already re-evaluated after a move; reset here). Returns ``(accepted, steps_done, frozen)``: the
+    run stops at the move after which no agent has a satisfying vacancy (``steps_done`` counts
+    the steps up to it); ``steps_done < n_steps`` only if frozen.
     """
     nk = dy.shape[0]
     n_agents = pos.shape[0]
     doff = dy * L + dx
     bsites = np.empty(nk, dtype=np.int64)
     excl = np.empty(nk, dtype=np.int64)
-    sites = np.empty(2 * (nk + 1), dtype=np.int64)
+    nb = np.empty(nk, dtype=np.int64)
+    nb2 = np.empty(nk, dtype=np.int64)
     accepted = 0
+    stamp[:] = 0
     for step in range(n_steps):
         a = int(rng.random() * n_agents)
         i = pos[a]
         t = cell[i] % 3
         X = t - 1
-        b, e = _options(cell, i, X, L, periodic, dy, dx, d1, where, size, bsites, excl)
-        m0 = size[X] - e
-        total = b + m0
+        b, e = _options(cell, i, X, L, periodic, dy, dx, doff, radius, d1, where, bsites, excl,
+                        nb)
+        total = b + size[X] - e
         if total == 0:
             continue
         k = int(rng.random() * total)
@@ -201,19 +207,18 @@ def run_choose(cell, tot, pos, members, where, size, n_of_type, L, periodic, dy,
         _move(cell, tot, i, j, t, L, periodic, dy, dx, doff, radius, nxt, F, dF, track_movers)
         pos[a] = j
         accepted += 1
-        n_aff = 0
+        # the sites whose counts changed: i, its neighbours, j, its neighbours, each once
+        mark = accepted  # a fresh mark per move
         for c in (i, j):
-            sites[n_aff] = c
-            n_aff += 1
-            y0 = c // L
-            x0 = c - y0 * L
-            for kk in range(nk):
-                u = _site(y0 + dy[kk], x0 + dx[kk], L, periodic)
-                if u >= 0:
-                    sites[n_aff] = u
-                    n_aff += 1
-        _update_sets(cell, d0, members, where, size, sites, n_aff)
-        if not _can_move(cell, n_of_type, L, periodic, dy, dx, d1, members, where, size,
-                         bsites, excl):
+            if stamp[c] != mark:
+                stamp[c] = mark
+                _update_site(cell, d0, members, where, size, c)
+            for kk in range(_neighbours(c, L, periodic, dy, dx, doff, radius, nb)):
+                u = nb[kk]
+                if stamp[u] != mark:
+                    stamp[u] = mark
+                    _update_site(cell, d0, members, where, size, u)
+        if not _can_move(cell, n_of_type, L, periodic, dy, dx, doff, radius, d1, members,
+                         where, size, bsites, excl, nb, nb2):
             return accepted, step + 1, True
     return accepted, n_steps, False

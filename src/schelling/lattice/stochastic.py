@@ -149,6 +149,7 @@ class LatticeRun:
             self._members = np.empty((2, lattice.n_sites), dtype=np.int64)
             self._where = np.empty((2, lattice.n_sites), dtype=np.int64)
             self._size = np.zeros(2, dtype=np.int64)
+            self._stamp = np.zeros(lattice.n_sites, dtype=np.int64)
         self.steps_per_unit = 1 if self._sweep else lattice.n_sites
         dy, dx = lattice.offsets
         self._geometry = (lattice.L, lattice.periodic, np.ascontiguousarray(dy),
@@ -225,8 +226,10 @@ class LatticeRun:
         self._started = True
         v = K.verdict(self._tot, tab.mode, tab.uses_like, tab.n)
         if self._choose:
-            v = K.ALIVE if CK.can_move(self._cell, self._n_of_type, L, periodic, dy, dx, tab.d1,
-                                       self._members, self._where, self._size) else K.FROZEN
+            alive = CK.can_move(self._cell, self._n_of_type, L, periodic, dy, dx,
+                                self.lattice.radius, tab.d1, self._members, self._where,
+                                self._size)
+            v = K.ALIVE if alive else K.FROZEN
         elif v == K.UNKNOWN:
             v = K.FROZEN if sum(self._acceptable_scan()) == 0 else K.ALIVE
         if v == K.FROZEN:
@@ -262,7 +265,7 @@ class LatticeRun:
                 L, periodic, dy, dx, radius, _ = self._geometry
                 moved, done, frozen = CK.run_choose(
                     *state, self._pos, self._members, self._where, self._size,
-                    self._n_of_type, L, periodic, dy, dx, radius, tab.next, self._F, self._dF,
+                    self._n_of_type, self._stamp, L, periodic, dy, dx, radius, tab.next, self._F, self._dF,
                     tab.d0, tab.d1, tab.mode == MOVERS, steps, self._rng)
             else:
                 moved, done, frozen = K.run_pairs(*state, *self._geometry, *rule, tab.binary,

@@ -1,0 +1,1 @@
+"""Studies built on the models: measurements that answer one question each."""
