@@ -36,7 +36,8 @@ def _lattice(args: argparse.Namespace) -> Any:
     from ..lattice import lattice_from_options
 
     geometry: dict[str, Any] = {"boundary": args.boundary, "neighbourhood": args.neighbourhood,
-                                "radius": args.radius, "schedule": args.schedule}
+                                "radius": args.radius, "schedule": args.schedule,
+                                "destination": args.destination}
     if args.rule == "classic" or args.wanted_share is not None or args.wanted_count is not None:
         geometry.update(wanted_share=args.wanted_share, wanted_count=args.wanted_count)
     return lattice_from_options(args.L, rule=args.rule, T=args.T, **_rule_options(args),
@@ -130,6 +131,10 @@ def _add_model_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--schedule", choices=["pairs", "sweep"], default=None,
                    help="pairs: two random sites a step (default); sweep: every agent once a "
                    "unit of time (the classic preset's default)")
+    p.add_argument("--destination", choices=["site", "choose"], default="site",
+                   help="gauvin: site (default; an agent and a site a step) or choose (an "
+                   "agent a step picks among the vacancies that satisfy it; a unit: N_agents "
+                   "steps)")
     p.add_argument("--t-max", dest="t_max", type=positive_float, required=True,
                    help="length of the run: units of L*L attempts (classic: sweeps)")
     p.add_argument("--seed", type=seed_arg, default=None,

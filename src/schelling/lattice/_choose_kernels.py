@@ -13,7 +13,8 @@ an X agent *not* standing next to them (``d0[X, state]``), as an indexable set (
 uniform draw are O(1). A move changes the neighbour counts of the mover's old and new sites and
 of their <= 2 x 8 neighbours, and only those, so only their membership is re-evaluated, in the
 order old site, its neighbours (in the order of the offsets), new site, its neighbours, each site
-once (the order of the set's entries is part of what the reference reproduces). The mover's own set is then exactly
+once (the order of the set's entries is part of what the reference reproduces). The mover's
+own set is then exactly
 
     M = B + (S_X minus the vacancies next to it),
 
@@ -163,9 +164,9 @@ def run_choose(cell, tot, pos, members, where, size, n_of_type, stamp, L, period
 
     ``pos[a]``: the site of agent a (updated as it moves); ``cell``, ``tot`` as in
     :mod:`._kernels` (kept by its ``_move``); ``stamp``: int64 per site, scratch (marks the
-    sites already re-evaluated after a move; reset here). Returns ``(accepted, steps_done, frozen)``: the
-    run stops at the move after which no agent has a satisfying vacancy (``steps_done`` counts
-    the steps up to it); ``steps_done < n_steps`` only if frozen.
+    sites already re-evaluated after a move; reset here). Returns ``(accepted, steps_done,
+    frozen)``: the run stops at the move after which no agent has a satisfying vacancy
+    (``steps_done`` counts the steps up to it); ``steps_done < n_steps`` only if frozen.
     """
     nk = dy.shape[0]
     n_agents = pos.shape[0]

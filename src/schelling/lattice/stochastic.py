@@ -265,8 +265,8 @@ class LatticeRun:
                 L, periodic, dy, dx, radius, _ = self._geometry
                 moved, done, frozen = CK.run_choose(
                     *state, self._pos, self._members, self._where, self._size,
-                    self._n_of_type, self._stamp, L, periodic, dy, dx, radius, tab.next, self._F, self._dF,
-                    tab.d0, tab.d1, tab.mode == MOVERS, steps, self._rng)
+                    self._n_of_type, self._stamp, L, periodic, dy, dx, radius, tab.next,
+                    self._F, self._dF, tab.d0, tab.d1, tab.mode == MOVERS, steps, self._rng)
             else:
                 moved, done, frozen = K.run_pairs(*state, *self._geometry, *rule, tab.binary,
                                                   tab.mode, steps, self._rng)

@@ -276,7 +276,7 @@ def _cell(p: Mapping[str, Any] | None) -> str:
 
 def _columns(result: Mapping[str, Any]) -> list[tuple[str, float]]:
     have = {(p["reading"], p["t_max"]) for p in result["points"]}
-    return [(r, t) for r in READINGS for t in T_MAXES if (r, t) in have]
+    return sorted(have, key=lambda c: (READINGS.index(c[0]), c[1]))
 
 
 def threshold_table(result: Mapping[str, Any]) -> str:

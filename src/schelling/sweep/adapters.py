@@ -220,7 +220,7 @@ def _lattice(p: dict[str, Any]) -> Any:
     from ..lattice import lattice_from_options
 
     kw = {k: p[k] for k in ("boundary", "neighbourhood", "radius", "wanted_share",
-                            "wanted_count", "schedule", *_LATTICE_RULE_KEYS)
+                            "wanted_count", "schedule", "destination", *_LATTICE_RULE_KEYS)
           if p.get(k) is not None}
     return lattice_from_options(p["L"], rule=p["rule"], T=p["T"], **kw)
 
@@ -258,7 +258,8 @@ register_kind(
             "record_every": Param(float, None), "s_every": Param(float, None),
             "schedule": Param(str, None), "T_A": Param(int, None), "T_B": Param(int, None),
             "share": Param(float, None), "temperature": Param(float, None),
-            "push": Param(bool, False), "phi": Param(float, None)},
+            "push": Param(bool, False), "phi": Param(float, None),
+            "destination": Param(str, "site")},
     check=_lattice_check,
     description="lattice model simulation (one replicate per task): x, s, unhappy at t_max; "
                 "their series",
@@ -281,7 +282,7 @@ register_kind(
             "boundary": Param(str, "periodic"), "neighbourhood": Param(str, "moore"),
             "radius": Param(int, 1), "rho": Param(float), "t_max": Param(float),
             "record_every": Param(float, None), "window": Param(float, 0.25),
-            "x_segregated": Param(float, 0.25)},
+            "x_segregated": Param(float, 0.25), "destination": Param(str, "site")},
     check=_lattice_check,
     description="one lattice run's regime (frozen / segregated / mixed) and its late-time "
                 "s, x, unlike pairs (schelling.lattice.phases)",
