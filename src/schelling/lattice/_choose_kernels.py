@@ -219,6 +219,8 @@ def run_choose(cell, tot, pos, members, where, size, n_of_type, stamp, L, period
                 if stamp[u] != mark:
                     stamp[u] = mark
                     _update_site(cell, d0, members, where, size, u)
+        if (size[0] > nk and n_of_type[0] > 0) or (size[1] > nk and n_of_type[1] > 0):
+            continue  # some agent has an option (the first test of _can_move, without a call)
         if not _can_move(cell, n_of_type, L, periodic, dy, dx, doff, radius, d1, members,
                          where, size, bsites, excl, nb, nb2):
             return accepted, step + 1, True
