@@ -43,6 +43,8 @@ SOURCES: dict[str, str] = {
     "performance.ring": "benchmarks/tables.py:ring_text",
     "performance.sweep": "benchmarks/tables.py:sweep_text",
     "performance.startup": "benchmarks/tables.py:startup_table",
+    "lattice-phases.gauvin-destination": "schelling.studies.gauvin_destination:page_tables",
+    "lattice-phases.t-s": "schelling.studies.gauvin_destination:t_s_table",
 }
 
 

@@ -235,6 +235,22 @@ def summarise(rows: Sequence[Mapping[str, Any]], stages: Sequence[Settings], see
     }
 
 
+def collect(caches: Sequence[str | os.PathLike[str]]) -> list[dict[str, Any]]:
+    """The runs of several :func:`measure` caches, each run once (a run found in two caches
+    must be the same run: same seed, same numbers)."""
+    seen: dict[tuple[Any, ...], dict[str, Any]] = {}
+    for cache in caches:
+        for line in Path(cache).read_text().splitlines():
+            if not line.strip():
+                continue
+            row = json.loads(line)
+            key = (*_key(row), tuple(row["t_max"]))
+            if key in seen and seen[key] != row:
+                raise SchellingError(f"run {key} differs between caches")
+            seen[key] = row
+    return list(seen.values())
+
+
 def write(result: Mapping[str, Any], path: str | os.PathLike[str]) -> Path:
     """Write :func:`measure`'s result as JSON (the shipped file: :data:`DATA`)."""
     out = Path(path)
@@ -322,3 +338,62 @@ def markdown_tables(result: Mapping[str, Any]) -> str:
 def page_tables(root: str | os.PathLike[str]) -> str:
     """The docs page's generated region: :func:`markdown_tables` of the shipped data."""
     return markdown_tables(load(Path(root) / DATA))
+
+
+# ---- T_s: abrupt or continuous (the phase diagram's shipped data) -------------------------
+
+#: The phase diagram behind the page (seed 2009; ``schelling lattice-phases --rule gauvin``).
+DIAGRAM = Path("docs/images/lattice-phases-gauvin.nc")
+
+
+def t_s_steps(ds: Any, *, rho_min: float = 0.16, n_boot: int = 2000, seed: int = 0
+              ) -> list[dict[str, Any]]:
+    """Per density of the diagram ``ds``: T_s as a step, its nature, and ``jump`` (the largest
+    fall of <s> between neighbouring tolerances as a share of its whole fall, from the first
+    segregated tolerance on: :func:`schelling.lattice.phases.transitions`), with ``jump_err``,
+    the spread of the jump when each <s> is redrawn from a normal law of its standard error
+    (seeded), and ``p_abrupt``, the share of those redraws with jump >= 1/2 (the criterion's
+    cut). Coexistence of two populations of runs is read from ``T_s_coexistence``."""
+    from ..lattice.phases import tolerance_label
+
+    rng = np.random.default_rng(seed)
+    Ts = np.asarray(ds["T"].values, dtype=float)
+    out = []
+    for i, rho in enumerate(np.asarray(ds["rho"].values, dtype=float)):
+        if rho < rho_min - 1e-9 or not np.isfinite(ds["T_s_step"].values[i]):
+            continue
+        start = float(ds["T_f_step"].values[i]) if np.isfinite(ds["T_f_step"].values[i]) \
+            else -1.0
+        seg = np.asarray(ds["f_segregated"].values[i])
+        k = next(k for k in range(len(Ts)) if Ts[k] >= start - 1e-9 and seg[k] > 0.5)
+        mean = np.asarray(ds["s_mean"].values[i][k:], dtype=float)
+        sem = np.asarray(ds["s_sem"].values[i][k:], dtype=float)
+
+        def jump(s: np.ndarray) -> float:
+            return float(np.max(np.abs(np.diff(s))) / np.ptp(s))
+
+        value = jump(mean)
+        if not math.isclose(value, float(ds["T_s_jump"].values[i]), rel_tol=1e-9):
+            raise SchellingError(f"the jump at rho={rho} does not match the diagram's")
+        boot = np.array([jump(mean + rng.normal(size=mean.size) * sem) for _ in range(n_boot)])
+        out.append({"rho": float(rho), "before": tolerance_label(ds["T_s_before"].values[i]),
+                    "step": tolerance_label(ds["T_s_step"].values[i]),
+                    "nature": str(ds["T_s_nature"].values[i]), "jump": value,
+                    "jump_err": float(boot.std()), "p_abrupt": float(np.mean(boot >= 0.5)),
+                    "coexistence": bool(ds["T_s_coexistence"].values[i])})
+    return out
+
+
+def t_s_table(root: str | os.PathLike[str]) -> str:
+    """The page's table of T_s's nature (:func:`t_s_steps` of the shipped diagram)."""
+    import xarray as xr
+
+    with xr.open_dataset(Path(root) / DIAGRAM) as ds:
+        rows = t_s_steps(ds.load())
+    lines = ["| rho | T_s between | largest share of the fall in one step | share of redraws "
+             ">= 1/2 | two populations | verdict |", "|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['rho']:g} | {r['before']} and {r['step']} | {r['jump']:.2f} +- "
+                     f"{r['jump_err']:.2f} | {r['p_abrupt']:.2f} | "
+                     f"{'yes' if r['coexistence'] else 'no'} | {r['nature']} |")
+    return "\n".join(lines) + "\n"
