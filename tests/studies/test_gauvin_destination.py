@@ -75,6 +75,16 @@ def test_threshold_is_their_criterion(points, expected):
     assert gd.threshold(points) == expected
 
 
+@pytest.mark.parametrize(("points", "expected"), [
+    ([_pt("2/7", 100), _pt("1/3", 100)], "theirs excluded (lower)"),  # [0.96, 1] at 2/7
+    ([_pt("2/7", 99), _pt("1/3", 100)], "theirs allowed"),  # [0.945, 0.998] reaches below
+    ([_pt("2/7", 10), _pt("1/3", 80)], "theirs excluded (higher)"),
+    ([_pt("2/7", 10)], "theirs allowed"),
+])
+def test_verdict_on_their_threshold(points, expected):
+    assert gd.verdict(points, "1/3") == expected
+
+
 def test_bad_settings_are_one_line_errors():
     with pytest.raises(SchellingError, match="Table 1"):
         gd.Settings(rhos=(0.5,)).validate()

@@ -232,6 +232,9 @@ def summarise(rows: Sequence[Mapping[str, Any]], stages: Sequence[Settings], see
                                        if r["reading"] == reading and r["t_frozen"] is not None),
                                       default=None) for reading in READINGS},
         "frozen_runs": len(t_frozen),
+        "frozen_by_reading": {reading: sum(1 for r in rows if r["reading"] == reading
+                                           and r["t_frozen"] is not None)
+                              for reading in READINGS},
     }
 
 
@@ -295,18 +298,37 @@ def _columns(result: Mapping[str, Any]) -> list[tuple[str, float]]:
     return sorted(have, key=lambda c: (READINGS.index(c[0]), c[1]))
 
 
+def verdict(points: Sequence[Mapping[str, Any]], theirs: str) -> str:
+    """Is their T_f allowed by these runs? Excluded if at the scanned tolerance just below
+    theirs the 95% Wilson interval of the non-frozen fraction lies above 95% (T_f would then be
+    lower), or at theirs it lies below 95% (higher); else allowed."""
+    grid = distinct_tolerances(8)
+    k = grid.index(Fraction(theirs))
+    by = {_frac(p["T"]): p for p in points}
+    below = by.get(grid[k - 1]) if k > 0 else None
+    if below is not None and wilson_interval(below["not_frozen"], below["runs"])[0] \
+            >= NOT_FROZEN_LEVEL:
+        return "theirs excluded (lower)"
+    at = by.get(grid[k])
+    if at is not None and wilson_interval(at["not_frozen"], at["runs"])[1] < NOT_FROZEN_LEVEL:
+        return "theirs excluded (higher)"
+    return "theirs allowed"
+
+
 def threshold_table(result: Mapping[str, Any]) -> str:
-    """Markdown: per density, their T_f and ours under each reading and run length."""
+    """Markdown: per density, their T_f, ours under each reading and run length as far as the
+    scanned tolerances tell (:func:`threshold`), and whether theirs is allowed
+    (:func:`verdict`)."""
     cols = _columns(result)
     head = "| rho | theirs | " + " | ".join(f"{r}, t = {t:g}" for r, t in cols) + " |"
     lines = [head, "|---" * (2 + len(cols)) + "|"]
     for rho in sorted({p["rho"] for p in result["points"]}):
+        their = GAUVIN_T_F[_their_key(rho)]
         cells = []
         for reading, t_end in cols:
             pts = [p for p in result["points"] if p["reading"] == reading
                    and math.isclose(p["rho"], rho) and p["t_max"] == t_end]
-            cells.append(threshold(pts) if pts else "")
-        their = GAUVIN_T_F[_their_key(rho)]
+            cells.append(f"T_f {threshold(pts)}: {verdict(pts, their)}" if pts else "")
         lines.append(f"| {rho:g} | {their} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
@@ -330,9 +352,21 @@ def counts_table(result: Mapping[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def frozen_sentence(result: Mapping[str, Any]) -> str:
+    """When the frozen runs froze: the latest freezing time of each reading."""
+    parts = []
+    for reading in READINGS:
+        t = result["t_frozen_max"].get(reading)
+        n = result.get("frozen_by_reading", {}).get(reading)
+        if t is not None:
+            parts.append(f"{reading}: {n} runs froze, the last at t = {t:.3g}")
+    return ("Runs that froze (any t_max): " + "; ".join(parts) + ".\n") if parts else ""
+
+
 def markdown_tables(result: Mapping[str, Any]) -> str:
-    """The page's two tables (thresholds, then the counts behind them)."""
-    return threshold_table(result) + "\n" + counts_table(result)
+    """The page's two tables (thresholds, then the counts behind them), and when runs froze."""
+    return (threshold_table(result) + "\n" + counts_table(result) + "\n"
+            + frozen_sentence(result))
 
 
 def page_tables(root: str | os.PathLike[str]) -> str:
