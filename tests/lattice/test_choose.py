@@ -335,3 +335,24 @@ def test_wrong_variants_fail_the_law(wrong):
 def test_the_site_reading_passes_its_own_law():
     """The chi-squared test is fair: the site reading passes against its own law."""
     assert chi2_pvalue(site_reading_step, pairs_law(TINY_LAT, TINY), 20000, seed=11) > 1e-3
+
+
+def test_the_command_line_and_the_sweep_options(capsys):
+    import json
+
+    from schelling.cli import main
+    from schelling.lattice import lattice_from_options
+    from schelling.sweep.tasks import get_kind
+
+    code = main(["simulate", "lattice", "--L", "12", "--rho", "0.2", "--rule", "gauvin",
+                 "--destination", "choose", "--t-max", "4", "--seed", "3", "--json"])
+    payload = json.loads(capsys.readouterr().out)
+    assert code == 0 and payload["destination"] == "choose"
+    ens = Lattice(12, rule="gauvin", destination="choose").simulate(0.2, 4, seed=3)
+    assert payload["x_final_mean"] == ens.x_final_mean
+    assert main(["simulate", "lattice", "--L", "12", "--rho", "0.2", "--rule", "twin",
+                 "--destination", "choose", "--t-max", "4"]) == 2
+    assert "destination" in capsys.readouterr().err
+    assert lattice_from_options(12, rule="gauvin", destination="choose").destination == "choose"
+    for kind in ("lattice.simulate", "lattice.regime"):
+        assert get_kind(kind).params["destination"].default == "site"
