@@ -25,10 +25,11 @@ S_X's entries next to it, one draw k = int(u (b + m0)) picks B[k] if k < b, else
 of the excluded entries, so the choice is uniform over M with one draw and no rejection.
 
 Frozen: no agent has a non-empty M. For the gauvin rule a discounted vacancy that satisfies the
-mover also satisfies an agent not next to it (``d1 <= d0``, checked by the caller), so type X can
-move iff, for some X agent, S_X holds an entry not next to it: true if |S_X| > 8 (no agent has
-more neighbours); false if S_X is empty; otherwise every X agent not next to S_X's first entry
-can move there, and the <= 8 next to it are checked one by one. Exact, and checked after every
+mover also satisfies an agent not next to it (``d1 <= d0``, checked by the caller), so M is
+empty for every X agent if S_X is empty; it is not empty for any X agent if |S_X| exceeds the
+number of neighbours n (at most n of its entries stand next to the agent); otherwise every X
+agent not next to S_X's first entry can move there, and the <= n agents next to it are checked
+one by one (b + m0 > 0). Exact, and checked after every
 move. Random numbers: ``rng.random()`` only, the agent ``int(u N)`` then (if M is not empty) the
 destination; ``tests/lattice/test_choose.py`` has a pure-Python step drawing the same numbers.
 """
