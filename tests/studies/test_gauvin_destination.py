@@ -52,12 +52,19 @@ def test_measure_resumes_and_summarises(tmp_path):
     assert "| site, t = 3 | site, t = 6 | choose, t = 3" in text
 
 
-def test_runs_counted_twice_are_refused(tmp_path):
-    one = gd.Settings(rhos=(0.2,), offsets=(0,), t_maxes=(2.0,), runs=1, L=8,
-                      readings=("site",))
-    rows = gd.measure(one, seed=1, cache=tmp_path / "r.jsonl", progress=False)
-    with pytest.raises(SchellingError, match="twice"):
-        gd.summarise(rows + rows, [], seed=1)
+def test_a_run_made_twice_counts_once_and_must_agree(tmp_path):
+    short = gd.Settings(rhos=(0.2,), offsets=(0,), t_maxes=(2.0,), runs=2, L=8,
+                        readings=("site",))
+    long = gd.Settings(rhos=(0.2,), offsets=(0,), t_maxes=(2.0, 4.0), runs=1, first_run=1,
+                       L=8, readings=("site",))
+    rows = (gd.measure(short, seed=1, cache=tmp_path / "a.jsonl", progress=False)
+            + gd.measure(long, seed=1, cache=tmp_path / "b.jsonl", progress=False))
+    assert [r["replicate"] for r in rows] == [0, 1, 1]
+    result = gd.summarise(rows, [short, long], seed=1)
+    assert [(p["t_max"], p["runs"]) for p in result["points"]] == [(2.0, 2), (4.0, 1)]
+    bad = [*rows[:2], {**rows[2], "s": [rows[2]["s"][0] + 0.5, rows[2]["s"][1]]}]
+    with pytest.raises(SchellingError, match="differs"):
+        gd.summarise(bad, [short, long], seed=1)
 
 
 def _pt(T, k, n=100):

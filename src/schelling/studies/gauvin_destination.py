@@ -70,6 +70,8 @@ class Settings:
     runs: int = 100
     L: int = 50
     boundary: str = "free"
+    #: the runs are replicates first_run, ..., first_run + runs - 1 of the seed
+    first_run: int = 0
 
     def validate(self) -> None:
         for r in self.readings:
@@ -137,7 +139,8 @@ def _tasks(settings: Settings, seed: int, done: set[tuple[str, float, str, int]]
     for reading in settings.readings:
         for rho in settings.rhos:
             for T in settings.tolerances(rho):
-                todo = [r for r in range(settings.runs)
+                todo = [r for r in range(settings.first_run,
+                                         settings.first_run + settings.runs)
                         if (reading, round(float(rho), 9), str(T), r) not in done]
                 for k in range(0, len(todo), batch):
                     out.append((settings, reading, float(rho), str(T), todo[k:k + batch], seed))
@@ -194,17 +197,23 @@ def summarise(rows: Sequence[Mapping[str, Any]], stages: Sequence[Settings], see
     ``stages`` are the settings the runs were made with (:func:`measure` calls)."""
     from .. import __version__
 
-    groups: dict[tuple[str, float, str, float], list[tuple[Mapping[str, Any], int]]] = {}
+    groups: dict[tuple[str, float, str, float], dict[int, tuple[Mapping[str, Any], int]]] = {}
     for r in rows:
         for k, t_end in enumerate(r["t_max"]):
             key = (r["reading"], round(float(r["rho"]), 9), r["T"], float(t_end))
-            groups.setdefault(key, []).append((r, k))
+            runs = groups.setdefault(key, {})
+            other = runs.get(r["replicate"])
+            # a run made twice (to 2000, and to 8000 through 2000) must say the same at 2000
+            if other is not None and (other[0]["frozen"][other[1]], other[0]["s"][other[1]]) \
+                    != (r["frozen"][k], r["s"][k]):
+                raise SchellingError(f"run {key}, replicate {r['replicate']}, differs between "
+                                     f"two records of t={t_end}")
+            runs[r["replicate"]] = (r, k)
     points = []
-    for (reading, rho, T, t_end), rks in sorted(groups.items(), key=lambda kv: (
+    for (reading, rho, T, t_end), by_rep in sorted(groups.items(), key=lambda kv: (
             kv[0][0], kv[0][1], Fraction(kv[0][2]), kv[0][3])):
+        rks = list(by_rep.values())
         rs = [r for r, _ in rks]
-        if len({r["replicate"] for r in rs}) != len(rs):
-            raise SchellingError(f"run {reading} rho={rho} T={T} counted twice at t={t_end}")
         s = np.array([r["s"][k] for r, k in rks])
         points.append({"reading": reading, "rho": rho, "T": T, "t_max": t_end,
                        "runs": len(rs),
