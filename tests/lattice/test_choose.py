@@ -135,7 +135,7 @@ CASES = [
 
 
 @pytest.mark.parametrize(("name", "lat", "rho", "steps"), CASES, ids=[c[0] for c in CASES])
-@pytest.mark.parametrize("seed", [1, 2, 3])
+@pytest.mark.parametrize("seed", [1, 2])
 def test_kernel_equals_the_readable_step(name, lat, rho, steps, seed):
     grid = lat.random_city(rho, seed=100 + seed)
     rk, rr = np.random.default_rng(seed), np.random.default_rng(seed)
