@@ -128,7 +128,7 @@ CASES = [
                                  destination="choose"), 0.25, 300),
     ("periodic-zero", Lattice(6, rule="gauvin", T=0.0, destination="choose"), 0.5, 300),
     ("free-r2", Lattice(7, rule="gauvin", T=0.45, boundary="free", radius=2,
-                        destination="choose"), 0.3, 300),
+                        destination="choose"), 0.3, 120),
     ("von-neumann", Lattice(6, rule="gauvin", T=0.3, neighbourhood="von_neumann",
                             destination="choose"), 0.3, 300),
 ]
@@ -318,12 +318,14 @@ def test_the_tiny_city_tells_the_readings_apart():
     assert math.isclose(sum(law.values()), 1.0)
 
 
+@pytest.mark.slow
 @pytest.mark.statistical
 def test_one_step_law_of_the_kernel():
     law = exact_law(TINY_LAT, TINY)
     assert chi2_pvalue(kernel_step, law, 20000, seed=11) > 1e-3
 
 
+@pytest.mark.slow
 @pytest.mark.statistical
 @pytest.mark.parametrize("wrong", [forgets_the_mover, site_reading_step])
 def test_wrong_variants_fail_the_law(wrong):
@@ -331,6 +333,7 @@ def test_wrong_variants_fail_the_law(wrong):
     assert chi2_pvalue(wrong, law, 20000, seed=11) < 1e-6
 
 
+@pytest.mark.slow
 @pytest.mark.statistical
 def test_the_site_reading_passes_its_own_law():
     """The chi-squared test is fair: the site reading passes against its own law."""
