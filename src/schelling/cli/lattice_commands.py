@@ -35,7 +35,8 @@ def _lattice(args: argparse.Namespace) -> Any:
     from ..lattice import lattice_from_options
 
     geometry: dict[str, Any] = {"boundary": args.boundary, "neighbourhood": args.neighbourhood,
-                                "radius": args.radius, "schedule": args.schedule}
+                                "radius": args.radius, "schedule": args.schedule,
+                                "destination": args.destination}
     if args.rule == "classic" or args.wanted_share is not None or args.wanted_count is not None:
         geometry.update(wanted_share=args.wanted_share, wanted_count=args.wanted_count)
     return lattice_from_options(args.L, rule=args.rule, T=args.T, **_rule_options(args),
@@ -111,8 +112,8 @@ def _animate(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
 
 def _add_model_arguments(p: argparse.ArgumentParser) -> None:
     _declared.PARAMS.add_arguments(p, "L", "rho", "rule", "T", "wanted_share", "wanted_count",
-                                   "boundary", "neighbourhood", "radius", "schedule", "t_max",
-                                   "seed")
+                                   "boundary", "neighbourhood", "radius", "schedule",
+                                   "destination", "t_max", "seed")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                    help="progress bar on stderr (default: only on a terminal)")
     add_rule_arguments(p, own_T=True)

@@ -41,6 +41,12 @@ is vacant, the move is made with the rule's probability. One unit of time = L*L 
 uniformly random order; an activated agent that may leave (the rule's origin factor is not 0)
 draws an empty site uniformly and moves there with the rule's probability.
 
+Destinations (``destination=``, the gauvin preset only): ``"site"`` (the default) as above, the
+agent drawn with a site and moving iff the site is a vacancy that satisfies it; ``"choose"``: a
+step draws an agent uniformly, which moves to a vacancy drawn uniformly among those that satisfy
+it (its old site counted as vacant), else stays; one unit of time is then N_agents steps, one
+attempt per agent (Gauvin et al.'s Monte Carlo step; :mod:`._choose_kernels`).
+
 Edges are periodic by default or free (``boundary="free"``: no wrap-around, sites at the edge
 have fewer neighbours). The neighbourhood is Moore (the (2r+1)^2 - 1 sites within Chebyshev
 distance r) or von Neumann (within Manhattan distance r), of radius r = ``radius``.
@@ -128,6 +134,10 @@ class Lattice(LatticeParams):
     schedule:
         ``"pairs"`` or ``"sweep"``; default ``"sweep"`` for the classic preset, ``"pairs"``
         otherwise.
+    destination:
+        The gauvin preset's reading of "a vacancy where it would be satisfied": ``"site"``
+        (default; a step draws an agent and a site) or ``"choose"`` (a step draws an agent,
+        which picks uniformly among the vacancies that satisfy it); see the module docstring.
 
     >>> Lattice(100).n_neighbours
     8

@@ -117,7 +117,8 @@ def _wellmixed_unjamming_params() -> Parameters:
 
 def _lattice_regime_params() -> Parameters:
     declared = _lattice_params.PARAMS.select(
-        "L", "T", "rule", "boundary", "neighbourhood", "radius", "rho", "t_max", "record_every")
+        "L", "T", "rule", "boundary", "neighbourhood", "radius", "rho", "t_max", "record_every",
+        "destination")
     return Parameters(*declared.replace("rule", default="gauvin"),
                       Param(float, 0.25).replace(name="window"),
                       Param(float, 0.25).replace(name="x_segregated"))

@@ -83,7 +83,8 @@ def _wellmixed_simulate_params() -> Parameters:
 def _lattice_simulate_params() -> Parameters:
     P, R = _lattice_params.PARAMS, _rule_options.RULE_OPTIONS
     return (P.select("L", "T", "rule", "boundary", "neighbourhood", "radius", "wanted_share",
-                     "wanted_count", "rho", "t_max", "record_every", "s_every", "schedule")
+                     "wanted_count", "rho", "t_max", "record_every", "s_every", "schedule",
+                     "destination")
             + R.select("T_A", "T_B", "share", "temperature", "push")
             + [R["phi"].replace(default=None)])
 
@@ -189,7 +190,7 @@ def _lattice(p: dict[str, Any]) -> Any:
     from ..lattice import lattice_from_options
 
     kw = {k: p[k] for k in ("boundary", "neighbourhood", "radius", "wanted_share",
-                            "wanted_count", "schedule", *_LATTICE_RULE_KEYS)
+                            "wanted_count", "schedule", "destination", *_LATTICE_RULE_KEYS)
           if p.get(k) is not None}
     return lattice_from_options(p["L"], rule=p["rule"], T=p["T"], **kw)
 
