@@ -21,8 +21,10 @@ from typing import Any
 
 import numpy as np
 
+from . import colours as _colours
+
 #: the colours of the package's figures (simulation, theory)
-SIM, THEORY = "#c0392b", "#222222"
+SIM, THEORY = _colours.A, _colours.THEORY  # the simulation drawn in the A colour
 _STYLE = ("font-family: system-ui, sans-serif; font-size: 13px; display: flex; gap: 14px; "
           "align-items: flex-start; flex-wrap: wrap; margin: 2px 0 10px")
 _TABLE = "border-collapse: collapse; font-size: 13px; font-variant-numeric: tabular-nums"

@@ -393,7 +393,8 @@ def t_s_steps(ds: Any, *, rho_min: float = 0.16, n_boot: int = 2000, seed: int =
               ) -> list[dict[str, Any]]:
     """Per density of the diagram ``ds``: T_s as a step, its nature, and ``jump`` (the largest
     fall of <s> between neighbouring tolerances as a share of its whole fall, from the first
-    segregated tolerance on: :func:`schelling.studies.lattice_phases.transitions`), with ``jump_err``,
+    segregated tolerance on: :func:`schelling.studies.lattice_phases.transitions`), with
+    ``jump_err``,
     the spread of the jump when each <s> is redrawn from a normal law of its standard error
     (seeded), and ``p_abrupt``, the share of those redraws with jump >= 1/2 (the criterion's
     cut). Coexistence of two populations of runs is read from ``T_s_coexistence``."""
