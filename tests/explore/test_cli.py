@@ -35,23 +35,25 @@ def test_a_bad_port_is_refused(capsys):
 
 
 @pytest.mark.skipif(sys.platform == "win32", reason="SIGINT to a child process")
-def test_it_serves_warns_off_localhost_and_stops_cleanly_on_ctrl_c():
+def test_it_serves_with_a_token_and_stops_cleanly_on_ctrl_c():
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     proc = subprocess.Popen(
         [sys.executable, "-m", "schelling.cli", "explore", "--no-browser", "--port", "0",
-         "--host", "127.0.0.2", "--model", "ring"],
+         "--host", "127.0.0.2", "--model", "ring", "--token", "s3cret"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
     try:
         line = proc.stdout.readline()
         assert line.startswith("schelling explore: http://127.0.0.2:"), line
         url = line.split()[2]
-        with urllib.request.urlopen(url, timeout=10) as resp:
+        assert url.endswith("/?token=s3cret")
+        url = url.removesuffix("?token=s3cret")
+        with urllib.request.urlopen(url + "?token=s3cret", timeout=10) as resp:
             page = resp.read().decode()
         assert resp.status == 200 and "<title>schelling explore</title>" in page
-        with urllib.request.urlopen(url + "static/app.js", timeout=10) as resp:
+        with urllib.request.urlopen(url + "static/app.js?token=s3cret", timeout=10) as resp:
             assert b"ack" in resp.read()
         # a tab that plays flat out while the server is stopped
-        with connect(url.replace("http", "ws") + "ws", max_size=2**24) as ws:
+        with connect(url.replace("http", "ws") + "ws?token=s3cret", max_size=2**24) as ws:
             assert json.loads(ws.recv())["type"] == "schema"
             ws.send(json.dumps({"type": "setup", "model": "lattice", "params": {"L": 200}}))
             ws.send('{"type": "speed", "value": 0}')
@@ -66,7 +68,7 @@ def test_it_serves_warns_off_localhost_and_stops_cleanly_on_ctrl_c():
         proc.kill()
     assert proc.returncode == 0
     assert "stopped" in out
-    assert "warning: serving on 127.0.0.2" in err and "Traceback" not in err
+    assert "Traceback" not in err
 
 
 def test_the_commands_time_is_short_and_means_the_same_steps():

@@ -1,10 +1,11 @@
 """One browser tab's session: its run, its series, its film, and the loop that plays it.
 
-The loop advances the run in ticks (about 1/40 s of work at most, so the page's messages are
-answered promptly) and sends a picture only when the page has drawn the previous one: a slow
-page gets fewer frames, never a backlog, and the simulation does not wait for it. Series points
-are recorded when it costs little (an observation takes at most about a tenth of the time) and
-travel with the next frame. A closed tab cancels the loop.
+The loop advances the run in ticks (about 1/40 s of work at most, less when many tabs play: the
+:class:`~schelling.explore.fair.Scheduler` shares the server's time among them, so the page's
+messages are answered promptly) and sends a picture only when the page has drawn the previous
+one: a slow page gets fewer frames, never a backlog, and the simulation does not wait for it.
+Series points are recorded when it costs little (an observation takes at most about a tenth of
+the time) and travel with the next frame. A closed tab cancels the loop.
 """
 
 from __future__ import annotations
@@ -20,20 +21,18 @@ import numpy as np
 from ..errors import SchellingError
 from . import protocol
 from .export import export
+from .fair import Scheduler
+from .film import FILM_BYTES, FILM_FRAMES, Film, FilmBudget
 from .runs import RingRun, Run, make_run
 from .schema import MODELS, SCHEMAS, schema_json
 
-#: the longest stretch of simulation between two looks at the page's messages, seconds
-TICK = 1 / 40
 #: the pace of the ticks when a speed is set
 TICK_PERIOD = 1 / 30
 #: the pause between ticks at full speed, seconds: enough for the page's messages to be read
 YIELD = 2e-4
 #: observations cost at most this share of the time
 OBSERVE_SHARE = 0.1
-#: the film keeps about this many bytes of states (older frames are thinned, not dropped)
-FILM_BYTES = 32 * 2**20
-FILM_FRAMES = 300
+__all__ = ["FILM_BYTES", "FILM_FRAMES", "Film", "Session"]
 
 
 def _quiet(task: asyncio.Task[None]) -> None:
@@ -42,43 +41,31 @@ def _quiet(task: asyncio.Task[None]) -> None:
         task.exception()
 
 
-class Film:
-    """States captured along the run for a video: at most ``capacity`` of them; when full,
-    every other one is dropped, so they stay spread over the whole run."""
-
-    def __init__(self, frame_bytes: int) -> None:
-        self.capacity = max(16, min(FILM_FRAMES, FILM_BYTES // max(1, frame_bytes)))
-        self.frames: list[Any] = []
-        self._stride = 1
-        self._seen = 0
-
-    def offer(self, state: Callable[[], Any]) -> None:
-        if self._seen % self._stride == 0:
-            self.frames.append(state())
-            if len(self.frames) > self.capacity:
-                self.frames = self.frames[::2]
-                self._stride *= 2
-        self._seen += 1
-
-
 class Session:
-    """The state of one tab. ``send_text`` and ``send_bytes`` deliver to the page."""
+    """The state of one tab. ``send_text`` and ``send_bytes`` deliver to the page.
+
+    ``scheduler`` shares the loop with the server's other tabs and ``budget`` holds the films
+    of all of them (each session has its own when not given).
+    """
 
     def __init__(self, send_text: Callable[[str], Awaitable[None]],
                  send_bytes: Callable[[bytes], Awaitable[None]],
-                 default_model: str = "lattice") -> None:
+                 default_model: str = "lattice", *, scheduler: Scheduler | None = None,
+                 budget: FilmBudget | None = None) -> None:
         if default_model not in MODELS:
             raise SchellingError(f"model must be one of {', '.join(MODELS)}; "
                                  f"got {default_model!r}")
         self._send_text = send_text
         self._send_bytes = send_bytes
         self._lock = asyncio.Lock()
+        self.scheduler = scheduler or Scheduler()
+        self.budget = budget
+        self._playing = False
         self.default_model = default_model
         self.run: Run | None = None
         self.series: dict[str, list[float]] = {}
         self._pending: dict[str, list[float]] = {}
         self.film = Film(1)
-        self.playing = False
         self.speed = float(SCHEMAS[default_model].default_speed)
         self.unhappy = False
         self.frame_no = 0
@@ -101,11 +88,21 @@ class Session:
         self.steps_run = 0  # steps this session has run, all runs together
         self.compute_seconds = 0.0
 
+    @property
+    def playing(self) -> bool:
+        return self._playing
+
+    @playing.setter
+    def playing(self, on: bool) -> None:
+        self._playing = on
+        self.scheduler.play(self, on)
+
     # ---- lifecycle ----------------------------------------------------------------------
     async def start(self) -> None:
         """Greet the page with the schema, set the default model up, start the loop."""
         from .. import __version__
 
+        self.scheduler.arrive(self)  # served first: the playing tabs wait for its first frame
         await self._text({"type": "schema", "models": schema_json(),
                           "default": self.default_model, "version": __version__,
                           "limits": {"speed_min": protocol.SPEED_MIN,
@@ -124,7 +121,9 @@ class Session:
                 except (asyncio.CancelledError, Exception):  # e.g. a send on a closed socket
                     pass
         self._task = self._export_task = self._sending = None
+        self.scheduler.leave(self)
         self.run = None
+        self.film.release()
         self.film = Film(1)
 
     # ---- messages -----------------------------------------------------------------------
@@ -233,7 +232,8 @@ class Session:
         self.series = {k: [] for k in run.series_keys}
         self._pending = {k: [] for k in run.series_keys}
         _, payload = run.frame()
-        self.film = Film(payload.nbytes)
+        self.film.release()
+        self.film = Film(payload.nbytes, self.budget)
         self._shown = None  # the next frame goes whole
         self._observe(force=True)
         self._dirty = True
@@ -278,7 +278,7 @@ class Session:
 
     def _steps_this_tick(self, now: float) -> int:
         run = self.run
-        cap = max(1, int(self._rate * TICK)) if self._rate else 1000
+        cap = max(1, int(self._rate * self.scheduler.slice())) if self._rate else 1000
         if self.speed == 0:
             return cap
         self._owed += self.speed * (now - self._last_tick) * run.steps_per_unit  # type: ignore
@@ -292,6 +292,7 @@ class Session:
     async def _tick(self) -> None:
         run = self.run
         await self._frame()  # if the page drew the last one meanwhile: it travels while we run
+        await self.scheduler.newcomers_first()
         now = time.perf_counter()
         n = self._steps_this_tick(now)
         self._last_tick = now
@@ -341,7 +342,8 @@ class Session:
         rate = self.rate()
         return {"steps_per_s": rate, "t_per_s": rate / run.steps_per_unit if run else 0.0,
                 "playing": self.playing, "frame": self.frame_no, "steps_run": self.steps_run,
-                "compute_seconds": self.compute_seconds}
+                "compute_seconds": self.compute_seconds,
+                "film_frames": len(self.film.frames), "film_bytes": self.film.nbytes}
 
     async def _frame(self) -> None:
         """Send the picture now, if the page is ready for one and something changed."""
@@ -361,6 +363,8 @@ class Session:
         self._sending = asyncio.create_task(self._bytes(protocol.pack(protocol.FRAME, head,
                                                                       payload)))
         self._sending.add_done_callback(_quiet)
+        if self.frame_no == 1:
+            self._sending.add_done_callback(lambda _: self.scheduler.served(self))
         await asyncio.sleep(0)  # let it hand the frame to the socket before the next tick
 
     def _payload(self, head: dict[str, Any], picture: np.ndarray) -> bytes:

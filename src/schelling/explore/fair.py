@@ -1,0 +1,77 @@
+"""Sharing the server's one event loop fairly among the tabs that play.
+
+Every tab's session runs its engine on the loop in ticks, and between two ticks the loop
+serves everyone else (the other tabs' ticks, their messages, new connections). A tab playing
+alone ticks for up to :data:`TICK`; when ``n`` tabs play, each tick is cut to ``ROUND / n``
+(never below :data:`MIN_SLICE`), so a whole round of the loop, every tab once, stays near
+:data:`ROUND` however many tabs play, and each keeps getting frames. While a new tab is being
+set up (until its first frame is on its way) the playing tabs hold their ticks, up to
+:data:`NEWCOMER_WAIT`, so a newcomer is served first.
+
+The engines stay on the loop: the numba kernels are compiled without ``nogil``, so threads
+would take turns on the GIL all the same.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import time
+
+#: the longest stretch of simulation of a tab playing alone, seconds
+TICK = 1 / 40
+#: the loop's time for one round of every playing tab, seconds
+ROUND = 1 / 40
+#: the shortest tick: below it the per-tick costs (frames, messages) would dominate
+MIN_SLICE = 1e-3
+#: the longest the playing tabs wait for a newcomer's first frame, seconds
+NEWCOMER_WAIT = 0.5
+
+
+class Scheduler:
+    """The tabs that play, and the newcomers waiting for their first frame."""
+
+    def __init__(self, round_seconds: float = ROUND) -> None:
+        self.round = round_seconds
+        self.playing: set[object] = set()
+        self._newcomers: dict[object, float] = {}  # session -> when it arrived
+        self._clear = asyncio.Event()
+        self._clear.set()
+
+    def slice(self) -> float:
+        """The compute time of one tick now."""
+        return max(MIN_SLICE, min(TICK, self.round / max(1, len(self.playing))))
+
+    def play(self, session: object, on: bool) -> None:
+        (self.playing.add if on else self.playing.discard)(session)
+
+    def arrive(self, session: object) -> None:
+        self._newcomers[session] = time.perf_counter()
+        self._clear.clear()
+
+    def served(self, session: object) -> None:
+        self._newcomers.pop(session, None)
+        if not self._newcomers:
+            self._clear.set()
+
+    def leave(self, session: object) -> None:
+        self.play(session, False)
+        self.served(session)
+
+    @property
+    def newcomers(self) -> int:
+        return len(self._newcomers)
+
+    async def newcomers_first(self) -> None:
+        """Return once no newcomer waits (or after :data:`NEWCOMER_WAIT`)."""
+        while self._newcomers:
+            now = time.perf_counter()
+            for s, since in list(self._newcomers.items()):
+                if now - since > NEWCOMER_WAIT:  # too slow to take its frame: no more waiting
+                    self.served(s)
+            if not self._newcomers:
+                return
+            wait = NEWCOMER_WAIT - (now - min(self._newcomers.values()))
+            try:
+                await asyncio.wait_for(self._clear.wait(), max(wait, 1e-3))
+            except TimeoutError:
+                pass
