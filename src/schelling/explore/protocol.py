@@ -152,7 +152,12 @@ def jsonable(value: Any) -> Any:
 
 
 def dumps(obj: Any) -> str:
-    return json.dumps(jsonable(obj), separators=(",", ":"), allow_nan=False)
+    """JSON text of ``obj``, as :func:`jsonable` makes it (tried as it is first: most messages
+    hold only plain, finite values, and converting them costs a millisecond a frame)."""
+    try:
+        return json.dumps(obj, separators=(",", ":"), allow_nan=False)
+    except (ValueError, TypeError):
+        return json.dumps(jsonable(obj), separators=(",", ":"), allow_nan=False)
 
 
 def pack(kind: int, header: dict[str, Any], payload: bytes = b"") -> bytes:

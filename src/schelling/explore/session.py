@@ -11,8 +11,10 @@ the time) and travel with the next frame. A closed tab cancels the loop.
 from __future__ import annotations
 
 import asyncio
+import json
 import math
 import time
+from collections import OrderedDict
 from collections.abc import Awaitable, Callable
 from typing import Any
 
@@ -39,6 +41,37 @@ def _quiet(task: asyncio.Task[None]) -> None:
     """A frame that could not be sent (the tab closed meanwhile) is no error."""
     if not task.cancelled():
         task.exception()
+
+
+#: theory curves already computed, by model and parameters (the last :data:`THEORIES`)
+_theories: OrderedDict[str, tuple[dict[str, Any], list[str]]] = OrderedDict()
+THEORIES = 64
+#: the parameters the theory beside a model does not depend on (Model B's is computed from
+#: its run's own initial state, so it is not kept)
+_THEORY_FREE = {"lattice": ("seed", "L"), "wellmixed": ("seed", "N")}
+
+
+def _theory(run: Run) -> tuple[dict[str, Any], list[str]]:
+    try:
+        return run.theory()
+    except SchellingError as err:
+        return {}, [f"no theory curve: {err}"]
+
+
+async def theory_of(run: Run) -> tuple[dict[str, Any], list[str]]:
+    """The theory curves and notes beside ``run``: computed in a thread, once for a model and
+    parameters (a mean field costs a tenth of a second, and thirty tabs ask for the same)."""
+    free = _THEORY_FREE.get(run.model)
+    if free is None:
+        return await asyncio.to_thread(_theory, run)
+    key = run.model + json.dumps({k: v for k, v in run.params.items() if k not in free},
+                                 sort_keys=True, default=str)
+    if key not in _theories:
+        _theories[key] = await asyncio.to_thread(_theory, run)
+        while len(_theories) > THEORIES:
+            _theories.popitem(last=False)
+    _theories.move_to_end(key)
+    return _theories[key]
 
 
 class Session:
@@ -219,11 +252,10 @@ class Session:
         return self.run
 
     async def _setup(self, model: str, params: dict[str, Any]) -> None:
-        run = make_run(model, params)  # a SchellingError leaves the current run as it was
-        try:
-            curves, notes = run.theory()
-        except SchellingError as err:
-            curves, notes = {}, [f"no theory curve: {err}"]
+        # built in a thread (Model B computes its whole run, a mean field takes a while): the
+        # other tabs, and this one's current run, go on meanwhile
+        run = await asyncio.to_thread(make_run, model, params)  # a SchellingError leaves the
+        curves, notes = await theory_of(run)  # current run as it was
         if self.run is None or model != self.run.model:
             self.speed = float(SCHEMAS[model].default_speed)
         self.run = run
@@ -255,8 +287,10 @@ class Session:
         """Record the series now, if forced or if it is cheap enough."""
         run = self.run
         now = time.perf_counter()
-        if not force and now - self._last_observe < max(TICK_PERIOD,
-                                                        self._observe_cost / OBSERVE_SHARE):
+        # this tab's share of the time: the wall time over the tabs that play
+        share = (now - self._last_observe) / max(1, len(self.scheduler.playing))
+        if not force and (now - self._last_observe < TICK_PERIOD
+                          or share < self._observe_cost / OBSERVE_SHARE):
             return
         rows = run.observe()  # type: ignore[union-attr]
         last = self.series["t"][-1] if self.series["t"] else None
