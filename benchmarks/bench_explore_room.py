@@ -144,6 +144,8 @@ class Tab:
         self.last_stats: dict | None = None
         self.run = None
         self.stop = asyncio.Event()
+        self.paused = asyncio.Event()  # it has paused, at the end
+        self.report = asyncio.Event()  # every tab has paused: ask for the film's size now
 
     async def play(self, deadline: float) -> None:
         try:
@@ -186,20 +188,30 @@ class Tab:
                 self.times.append(now)
             self.last_stats = head["stats"]
             await ws.send(json.dumps({"type": "ack", "frame": head["frame"]}))
-        if self.L is not None:  # the film's size, from the answer to a pause
-            await ws.send('{"type": "pause"}')
-            end = time.perf_counter() + 5
-            while time.perf_counter() < end:
-                try:
-                    msg = await asyncio.wait_for(ws.recv(), 5)
-                except TimeoutError:
-                    break
-                if isinstance(msg, str) and json.loads(msg)["type"] == "state":
-                    self.last_stats = json.loads(msg)["stats"]
-                    break
-                if not isinstance(msg, str):
-                    head = json.loads(msg[5:5 + int.from_bytes(msg[1:5], "little")])
-                    await ws.send(json.dumps({"type": "ack", "frame": head["frame"]}))
+        if self.L is not None:  # pause; once every tab has, the film's size
+            await self._state(ws, '{"type": "pause"}')
+            self.paused.set()
+            try:
+                await asyncio.wait_for(self.report.wait(), 30)
+            except TimeoutError:
+                return
+            self.last_stats = await self._state(ws, '{"type": "speed", "value": 0}')
+
+    async def _state(self, ws, message: str) -> dict | None:
+        """Send ``message``; the stats of the state that answers it (frames acknowledged)."""
+        await ws.send(message)
+        end = time.perf_counter() + 10
+        while time.perf_counter() < end:
+            try:
+                msg = await asyncio.wait_for(ws.recv(), 10)
+            except TimeoutError:
+                break
+            if isinstance(msg, str) and json.loads(msg)["type"] == "state":
+                return json.loads(msg)["stats"]
+            if not isinstance(msg, str):
+                head = json.loads(msg[5:5 + int.from_bytes(msg[1:5], "little")])
+                await ws.send(json.dumps({"type": "ack", "frame": head["frame"]}))
+        return None
 
 
 def frames_between(tabs: list[Tab], t0: float, t1: float) -> list[int]:
@@ -262,8 +274,16 @@ async def room(url: str, L: int, clients: int, seconds: float, newcomers: int,
         cap["holds"] = cap["one_more_fits"] and cap["next_told_full"]
     for t in tabs:
         t.stop.set()
+    end = time.perf_counter() + 30
+    while time.perf_counter() < end and not all(t.paused.is_set() or task.done()
+                                                for t, task in zip(tabs, tasks, strict=True)):
+        await asyncio.sleep(0.05)
+    for t in tabs:
+        t.report.set()
     await asyncio.wait_for(asyncio.gather(*tasks), 60)
     films = [t.last_stats.get("film_bytes") for t in tabs if t.last_stats]
+    if len(films) < len(tabs):
+        films.append(None)  # a tab did not report
     fps = [c / (t1 - t0) for c in counts]
     ok = [f for f in firsts if f is not None]
     return {"L": L, "clients": clients, "seconds": t1 - t0,
@@ -282,6 +302,8 @@ def measure(variant: str, src: Path | None, L: int, args: argparse.Namespace) ->
     if variant == "now":
         extra = ["--max-sessions", str(args.clients + 1), "--memory", args.memory]
     server = Server(src, extra)
+    time.sleep(0.5)
+    idle_rss = server.rss()
     try:
         row = asyncio.run(room(server.url, L, args.clients, args.seconds, args.newcomers,
                                cap_check=variant == "now"))
@@ -289,7 +311,8 @@ def measure(variant: str, src: Path | None, L: int, args: argparse.Namespace) ->
         peak = server.peak_rss
         stop_s = server.stop()
     row.update(variant=variant, server_args=extra, sigterm_exit_s=stop_s,
-               exit_code=server.proc.returncode, peak_rss_mb=peak / 2**20)
+               exit_code=server.proc.returncode, peak_rss_mb=peak / 2**20,
+               idle_rss_mb=idle_rss / 2**20)
     if variant == "now":
         from schelling.explore.limits import parse_size
 
@@ -304,7 +327,7 @@ def show(rows: list[dict]) -> None:
         return "-" if v is None else format(v, fmt)
 
     print(f"{'L':>5} {'server':>8} {'fps/tab min':>11} {'median':>7} {'longest gap':>11} "
-          f"{'newcomer med':>12} {'worst':>6} {'others meanwhile':>16} {'RSS MB':>7} "
+          f"{'newcomer med':>12} {'worst':>6} {'others meanwhile':>16} {'RSS MB':>11} "
           f"{'films MB':>8} {'budget':>7} {'cap':>5} {'SIGTERM s':>9}")
     for r in rows:
         cap = "-" if r["cap"] is None else ("holds" if r["cap"]["holds"] else "FAILS")
@@ -314,8 +337,8 @@ def show(rows: list[dict]) -> None:
               f"{r['longest_gap_s']:10.2f}s {f(r['newcomer_median_s'], '11.2f')}s "
               f"{f(r['newcomer_worst_s'], '5.2f')}s "
               f"{statistics.median(r['others_frames_while_newcomer_waited']):16.1f} "
-              f"{f(r['peak_rss_mb'], '7.0f')} {f(films, '8.1f')} {budget:>7} {cap:>5} "
-              f"{r['sigterm_exit_s']:9.2f}")
+              f"{r['idle_rss_mb']:4.0f}->{r['peak_rss_mb']:5.0f} {f(films, '8.1f')} "
+              f"{budget:>7} {cap:>5} {r['sigterm_exit_s']:9.2f}")
 
 
 def main() -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import gc
 from typing import Any
 
 from ._common import Parsers
@@ -16,6 +17,9 @@ def _explore(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
     url = serve(model=args.model, host=args.host, port=args.port,
                 open_browser=not args.no_browser, token=args.token, no_token=args.no_token,
                 limits=limits)
+    # the process ends next: spare the collector a pass over every module's objects on the
+    # way out (it halves the time from Ctrl-C or SIGTERM to exit)
+    gc.freeze()
     return f"schelling explore: stopped ({url})", {"url": url, "stopped": True}
 
 

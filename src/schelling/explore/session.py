@@ -109,6 +109,7 @@ class Session:
         self._wake = asyncio.Event()
         self._task: asyncio.Task[None] | None = None
         self._exporting = False
+        self._target: int | None = None  # the steps a long step runs to
         self._export_task: asyncio.Task[None] | None = None
         self._sending: asyncio.Task[None] | None = None
         # pacing and statistics
@@ -176,9 +177,15 @@ class Session:
         if run.finished:
             raise SchellingError(run.status())
         n = max(1, round(t * run.steps_per_unit))
-        self._advance(n)
-        self._observe(force=True)
-        await self._state()
+        if self._target is None and n <= self._cap():
+            self._advance(n)
+            self._observe(force=True)
+            await self._state()
+            return
+        # a long step is run by the loop in ticks, so that it does not hold up the other tabs;
+        # the page hears of it (state, then frame) once it is done, as of a short one
+        self._target = (self._target if self._target is not None else run.steps) + n
+        self._wake.set()
 
     async def _on_play(self) -> None:
         run = self._require()
@@ -191,6 +198,7 @@ class Session:
 
     async def _on_pause(self) -> None:
         self.playing = False
+        self._target = None  # a long step stops where it is
         if self.run is not None:
             self._observe(force=True)
         await self._state()
@@ -261,6 +269,7 @@ class Session:
         self.run = run
         self.run_id += 1
         self.playing = False
+        self._target = None
         self.series = {k: [] for k in run.series_keys}
         self._pending = {k: [] for k in run.series_keys}
         _, payload = run.frame()
@@ -310,9 +319,13 @@ class Session:
         self._last_observe = time.perf_counter()
         self._dirty = True
 
+    def _cap(self) -> int:
+        """The steps one tick may run now: this tab's slice of the time."""
+        return max(1, int(self._rate * self.scheduler.slice())) if self._rate else 1000
+
     def _steps_this_tick(self, now: float) -> int:
         run = self.run
-        cap = max(1, int(self._rate * self.scheduler.slice())) if self._rate else 1000
+        cap = self._cap()
         if self.speed == 0:
             return cap
         self._owed += self.speed * (now - self._last_tick) * run.steps_per_unit  # type: ignore
@@ -348,8 +361,29 @@ class Session:
         else:
             await asyncio.sleep(max(0.0, now + TICK_PERIOD - time.perf_counter()))
 
+    async def _step_tick(self) -> None:
+        """A tick of a long step: on to its target, then the state (and a frame)."""
+        run = self.run
+        await self.scheduler.newcomers_first()
+        n = min(self._cap(), self._target - run.steps)  # type: ignore[operator, union-attr]
+        if n > 0:
+            self._advance(n)
+        if run.steps >= self._target or run.finished or run.at_rest:  # type: ignore
+            self._target = None
+            self._observe(force=True)
+            await self._state()
+        await asyncio.sleep(YIELD)
+
     async def _loop(self) -> None:
         while True:
+            if self._target is not None and self.run is not None:
+                try:
+                    await self._step_tick()
+                except SchellingError as err:
+                    self._target = None
+                    await self._text({"type": "error", "message": str(err)})
+                    await self._state()
+                continue
             if self.playing and self.run is not None:
                 try:
                     await self._tick()
@@ -382,7 +416,7 @@ class Session:
     async def _frame(self) -> None:
         """Send the picture now, if the page is ready for one and something changed."""
         run = self.run
-        if run is None or not (self.acked and self._dirty):
+        if run is None or self._target is not None or not (self.acked and self._dirty):
             return
         head, picture = run.frame(self.unhappy)
         payload = self._payload(head, picture)

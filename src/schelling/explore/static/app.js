@@ -7,7 +7,7 @@ const FRAME = 1, FILE = 2;
 const $ = (id) => document.getElementById(id);
 
 const app = {
-  ws: null,
+  transport: null,    // how messages travel (see the transport below)
   schema: null,       // model name -> schema
   model: null,        // the model shown
   state: null,        // the last state message
@@ -30,24 +30,70 @@ const app = {
 window.explorer = app;  // for the tests and the curious
 app.send = (obj) => send(obj);
 
-// ---- connection ------------------------------------------------------------------------
-function connect() {
+// ---- the transport ---------------------------------------------------------------------
+// The one place that knows the messages travel over a websocket. A transport is made from
+// three handlers, onText(object), onBinary(ArrayBuffer) and onClose({code, reason}), and
+// offers send(object) and close(). Another page can bring its own: set
+// window.explorerTransport to a function of the same shape before this script runs.
+function websocketTransport(handlers) {
   const proto = location.protocol === "https:" ? "wss:" : "ws:";
   const query = new URLSearchParams(location.search);
-  const model = query.get("model");
-  const ws = new WebSocket(`${proto}//${location.host}/ws` + (model ? `?model=${encodeURIComponent(model)}` : ""));
+  const params = new URLSearchParams();
+  for (const key of ["model", "token"]) if (query.get(key)) params.set(key, query.get(key));
+  const qs = params.toString();
+  const ws = new WebSocket(`${proto}//${location.host}/ws` + (qs ? "?" + qs : ""));
   ws.binaryType = "arraybuffer";
-  ws.onmessage = (ev) => (typeof ev.data === "string" ? onText(JSON.parse(ev.data)) : onBinary(ev.data));
-  ws.onclose = () => showError("disconnected from the explorer's server: reload the page once it runs again", true);
-  app.ws = ws;
+  ws.onmessage = (ev) => (typeof ev.data === "string" ? handlers.onText(JSON.parse(ev.data)) : handlers.onBinary(ev.data));
+  ws.onclose = (ev) => handlers.onClose({code: ev.code, reason: ev.reason});
+  return {
+    send(obj) { if (ws.readyState === WebSocket.OPEN) ws.send(JSON.stringify(obj)); },
+    close() { ws.close(); },
+  };
+}
+const makeTransport = window.explorerTransport || websocketTransport;
+
+// ---- connection ------------------------------------------------------------------------
+function connect() {
+  app.refused = null;
+  app.connected = true;
+  app.transport = makeTransport({onText, onBinary, onClose: onDisconnect});
 }
 
 function send(obj) {
-  if (app.ws && app.ws.readyState === WebSocket.OPEN) app.ws.send(JSON.stringify(obj));
+  if (app.transport) app.transport.send(obj);
+}
+
+function onDisconnect(ev) {
+  app.transport = null;
+  app.connected = false;
+  busy(false);
+  let text;
+  if (app.refused) text = app.refused;
+  else if (ev.reason) text = `the explorer closed this tab (${ev.reason})`;
+  else text = "the explorer's server went away (it stopped, or the network did)";
+  const run = app.saved ? " Reconnecting sets the same run up again: the same seed and parameters, from t = 0." : "";
+  showOffline(text + "." + run);
+}
+
+function showOffline(text) {
+  $("offline-text").textContent = text;
+  $("offline").hidden = false;
+  $("play").textContent = "Play"; $("play").classList.remove("playing");
+}
+
+function reconnect() {
+  // a new session knows nothing of this page: start afresh, and ask for the run again
+  $("offline").hidden = true;
+  app.restoring = app.saved || null;
+  app.state = null;
+  app.series = {};
+  app.index = null;
+  connect();
 }
 
 function onText(msg) {
   switch (msg.type) {
+    case "full": app.refused = msg.message; break;
     case "schema": onSchema(msg); break;
     case "state": onState(msg); break;
     case "theory": onTheory(msg); break;
@@ -69,6 +115,15 @@ function onBinary(buf) {
 // ---- the schema and the controls ---------------------------------------------------------
 function onSchema(msg) {
   app.schema = msg.models;
+  if (app.restoring) {  // after a reconnect: the run this page showed, from its seed
+    const r = app.restoring;
+    app.restoring = null;
+    if (msg.models[r.model]) {
+      busy(true);
+      send({type: "setup", model: r.model, params: r.params});
+      if (r.speed !== undefined) send({type: "speed", value: r.speed});
+    }
+  }
   $("version").textContent = msg.version;
   const nav = $("models");
   nav.innerHTML = "";
@@ -274,6 +329,8 @@ function onState(msg) {
     hideError();
   }
   app.state = msg;
+  // what a reconnect sets up again (a new server knows nothing of this page)
+  app.saved = {model: msg.model, params: {...msg.params, seed: msg.seed}, speed: msg.speed};
   $("p-seed").value = msg.seed;
   const s = app.schema[msg.model];
   const idx = s.speeds.indexOf(msg.speed);
@@ -562,6 +619,7 @@ function wire() {
   $("unhappy").onchange = () => { send({type: "view", unhappy: $("unhappy").checked}); buildLegend(); };
   $("logt").onchange = drawPlots;
   $("error-close").onclick = () => { $("error").hidden = true; };
+  $("reconnect").onclick = reconnect;
   for (const b of document.querySelectorAll("[data-export]")) {
     b.onclick = () => send({type: "export", format: b.dataset.export});
   }
