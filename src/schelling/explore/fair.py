@@ -61,14 +61,15 @@ class Scheduler:
     def newcomers(self) -> int:
         return len(self._newcomers)
 
-    async def newcomers_first(self) -> None:
-        """Return once no newcomer waits (or after :data:`NEWCOMER_WAIT`)."""
+    async def newcomers_first(self, session: object = None) -> None:
+        """Return once no newcomer but ``session`` itself waits (or after
+        :data:`NEWCOMER_WAIT`)."""
         while self._newcomers:
             now = time.perf_counter()
             for s, since in list(self._newcomers.items()):
                 if now - since > NEWCOMER_WAIT:  # too slow to take its frame: no more waiting
                     self.served(s)
-            if not self._newcomers:
+            if not self._newcomers or set(self._newcomers) == {session}:
                 return
             wait = NEWCOMER_WAIT - (now - min(self._newcomers.values()))
             try:

@@ -339,7 +339,7 @@ class Session:
     async def _tick(self) -> None:
         run = self.run
         await self._frame()  # if the page drew the last one meanwhile: it travels while we run
-        await self.scheduler.newcomers_first()
+        await self.scheduler.newcomers_first(self)
         now = time.perf_counter()
         n = self._steps_this_tick(now)
         self._last_tick = now
@@ -364,7 +364,7 @@ class Session:
     async def _step_tick(self) -> None:
         """A tick of a long step: on to its target, then the state (and a frame)."""
         run = self.run
-        await self.scheduler.newcomers_first()
+        await self.scheduler.newcomers_first(self)
         n = min(self._cap(), self._target - run.steps)  # type: ignore[operator, union-attr]
         if n > 0:
             self._advance(n)
