@@ -51,6 +51,14 @@ async def players(n: int, scheduler: fair.Scheduler, L: int = 200):
     return pages, sessions
 
 
+async def until(condition, timeout: float = 60, step: float = 0.01) -> None:
+    """Wait for ``condition()``; an AssertionError after ``timeout`` seconds, never a hang."""
+    end = time.perf_counter() + timeout
+    while not condition():
+        assert time.perf_counter() < end, "waited in vain"
+        await asyncio.sleep(step)
+
+
 @pytest.fixture()
 def slow_setups(monkeypatch):
     """Every set-up takes a fifth of a second more (in its thread), as a big one does."""
@@ -67,15 +75,13 @@ async def newcomer_among_players(scheduler: fair.Scheduler, n: int = 4) -> tuple
     """The most slices a player ran while a newcomer was set up (slowly), and every player's
     frames over the half second after."""
     pages, sessions = await players(n, scheduler)
-    while min(p.frames for p in pages) < 3:
-        await asyncio.sleep(0.01)
+    await until(lambda: min(p.frames for p in pages) >= 3)
     ticks = [s.steps_run for s in sessions]
     new = Page()
     s_new = Session(new.text, new.binary, "lattice", scheduler=scheduler)
     new.session = s_new
     await s_new.start()
-    while new.frames == 0:
-        await asyncio.sleep(0.001)
+    await until(lambda: new.frames > 0, step=0.001)
     slices = [(s.steps_run - t0) / max(1, s._cap()) for s, t0 in zip(sessions, ticks, strict=True)]
     before = [p.frames for p in pages]
     await asyncio.sleep(0.5)
@@ -96,7 +102,7 @@ def test_without_the_newcomers_gate_the_players_would_run_on(slow_setups):
     """The wrong variant: a scheduler that does not hold the players for a newcomer."""
 
     class NoGate(fair.Scheduler):
-        async def newcomers_first(self) -> None:
+        async def newcomers_first(self, session: object = None) -> None:
             return
 
     most, _ = asyncio.run(newcomer_among_players(NoGate()))

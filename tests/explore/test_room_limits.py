@@ -14,6 +14,8 @@ from schelling.explore import create_app
 from schelling.explore.fair import MIN_SLICE, NEWCOMER_WAIT, TICK, Scheduler
 from schelling.explore.film import Film, FilmBudget
 from schelling.explore.limits import Limits
+from schelling.explore.runs import make_run
+from schelling.explore.session import theory_of
 
 from .conftest import Tab
 
@@ -177,3 +179,21 @@ def test_a_newcomer_is_served_before_the_playing_tabs_go_on():
         return order
 
     assert asyncio.run(scenario()) == ["new served", "p0", "p1", "p2", "waited True"]
+
+
+@pytest.mark.parametrize("model, size, params", [
+    ("lattice", "L", {"rule": "twin", "T": 3, "rho": 0.3, "seed": 4}),
+    ("wellmixed", "N", {"K": 9, "T": 3, "rho": 0.2, "seed": 4}),
+])
+def test_the_theory_kept_for_the_next_tab_is_the_one_it_would_compute(model, size, params):
+    """Thirty tabs with the same parameters share one mean field: kept by everything but the
+    seed and the size, on which it does not depend (a different rho is a different curve)."""
+    small = make_run(model, {**params, size: 40})
+    kept = asyncio.run(theory_of(small))
+    other = make_run(model, {**params, size: 60, "seed": 9})
+    assert asyncio.run(theory_of(other)) is kept  # the same object: not computed again
+    assert other.theory() == kept  # and what it would have computed
+    changed = make_run(model, {**params, "rho": 0.35, size: 40})
+    fresh = changed.theory()
+    assert fresh[0] != kept[0]
+    assert asyncio.run(theory_of(changed)) == fresh

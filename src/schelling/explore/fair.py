@@ -1,11 +1,12 @@
 """Sharing the server's one event loop fairly among the tabs that play.
 
-Every tab's session runs its engine on the loop in ticks, and between two ticks the loop
-serves everyone else (the other tabs' ticks, their messages, new connections). A tab playing
-alone ticks for up to :data:`TICK`; when ``n`` tabs play, each tick is cut to ``ROUND / n``
-(never below :data:`MIN_SLICE`), so a whole round of the loop, every tab once, stays near
-:data:`ROUND` however many tabs play, and each keeps getting frames. While a new tab is being
-set up (until its first frame is on its way) the playing tabs hold their ticks, up to
+Every tab's session runs its engine on the loop in ticks, round robin: a tick takes its
+*turn* (one tab's tick at a time, in the order they asked), and between two turns the loop
+serves everything else (messages, new connections, frames on their way), so nothing waits for
+more than one tick. A tab playing alone ticks for up to :data:`TICK`; when ``n`` tabs play,
+each tick is cut to ``ROUND / n`` (never below :data:`MIN_SLICE`), so a round of every tab
+stays near :data:`ROUND` however many play, and each keeps getting frames. While a new tab is
+being set up (until its first frame is on its way) the playing tabs hold their ticks, up to
 :data:`NEWCOMER_WAIT`, so a newcomer is served first.
 
 The engines stay on the loop: the numba kernels are compiled without ``nogil``, so threads
@@ -28,23 +29,39 @@ NEWCOMER_WAIT = 0.5
 
 
 class Scheduler:
-    """The tabs that play, and the newcomers waiting for their first frame."""
+    """The tabs that play, their turns, and the newcomers waiting for their first frame."""
 
     def __init__(self, round_seconds: float = ROUND) -> None:
         self.round = round_seconds
         self.playing: set[object] = set()
         self._newcomers: dict[object, float] = {}  # session -> when it arrived
+        self._loop: asyncio.AbstractEventLoop | None = None
+        self._turn = asyncio.Lock()
         self._clear = asyncio.Event()
-        self._clear.set()
+
+    def _bound(self) -> None:
+        """The lock and the event belong to one loop: new ones if the loop is new (a server
+        started again in the same process, a test client)."""
+        loop = asyncio.get_running_loop()
+        if loop is not self._loop:
+            self._loop, self._turn, self._clear = loop, asyncio.Lock(), asyncio.Event()
+            if not self._newcomers:
+                self._clear.set()
 
     def slice(self) -> float:
         """The compute time of one tick now."""
         return max(MIN_SLICE, min(TICK, self.round / max(1, len(self.playing))))
 
+    def turn(self) -> asyncio.Lock:
+        """Held for one tick: ``async with scheduler.turn(): ...``."""
+        self._bound()
+        return self._turn
+
     def play(self, session: object, on: bool) -> None:
         (self.playing.add if on else self.playing.discard)(session)
 
     def arrive(self, session: object) -> None:
+        self._bound()
         self._newcomers[session] = time.perf_counter()
         self._clear.clear()
 
@@ -64,6 +81,7 @@ class Scheduler:
     async def newcomers_first(self, session: object = None) -> None:
         """Return once no newcomer but ``session`` itself waits (or after
         :data:`NEWCOMER_WAIT`)."""
+        self._bound()
         while self._newcomers:
             now = time.perf_counter()
             for s, since in list(self._newcomers.items()):

@@ -77,8 +77,9 @@ async def theory_of(run: Run) -> tuple[dict[str, Any], list[str]]:
 class Session:
     """The state of one tab. ``send_text`` and ``send_bytes`` deliver to the page.
 
-    ``scheduler`` shares the loop with the server's other tabs and ``budget`` holds the films
-    of all of them (each session has its own when not given).
+    ``scheduler`` shares the loop with the server's other tabs (a session alone has its own)
+    and ``budget`` holds the films of all of them (without one, a film is bounded only by its
+    own capacity).
     """
 
     def __init__(self, send_text: Callable[[str], Awaitable[None]],
@@ -337,9 +338,21 @@ class Session:
         return n
 
     async def _tick(self) -> None:
-        run = self.run
-        await self._frame()  # if the page drew the last one meanwhile: it travels while we run
         await self.scheduler.newcomers_first(self)
+        async with self.scheduler.turn():  # one tab's tick at a time; the loop between
+            now = await self._tick_work()
+        if self.speed == 0:
+            # a timer, not sleep(0): the page's messages (its acks) are read before the next
+            # tick; with sleep(0) this task would run again ahead of them
+            await asyncio.sleep(YIELD)
+        else:
+            await asyncio.sleep(max(0.0, now + TICK_PERIOD - time.perf_counter()))
+
+    async def _tick_work(self) -> float:
+        """A tick's work: a frame if the page drew the last one (it travels while we run),
+        the steps, an observation if it is time, a frame; the time it began."""
+        run = self.run
+        await self._frame()
         now = time.perf_counter()
         n = self._steps_this_tick(now)
         self._last_tick = now
@@ -354,24 +367,20 @@ class Session:
             self.playing = False
             await self._state()
         await self._frame()
-        if self.speed == 0:
-            # a timer, not sleep(0): the page's messages (its acks) are read before the next
-            # tick; with sleep(0) this task would run again ahead of them
-            await asyncio.sleep(YIELD)
-        else:
-            await asyncio.sleep(max(0.0, now + TICK_PERIOD - time.perf_counter()))
+        return now
 
     async def _step_tick(self) -> None:
         """A tick of a long step: on to its target, then the state (and a frame)."""
         run = self.run
         await self.scheduler.newcomers_first(self)
-        n = min(self._cap(), self._target - run.steps)  # type: ignore[operator, union-attr]
-        if n > 0:
-            self._advance(n)
-        if run.steps >= self._target or run.finished or run.at_rest:  # type: ignore
-            self._target = None
-            self._observe(force=True)
-            await self._state()
+        async with self.scheduler.turn():
+            n = min(self._cap(), self._target - run.steps)  # type: ignore[operator, union-attr]
+            if n > 0:
+                self._advance(n)
+            if run.steps >= self._target or run.finished or run.at_rest:  # type: ignore
+                self._target = None
+                self._observe(force=True)
+                await self._state()
         await asyncio.sleep(YIELD)
 
     async def _loop(self) -> None:
