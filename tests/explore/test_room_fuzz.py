@@ -140,7 +140,7 @@ def test_the_fuzz_reaches_every_message_type():
     """The strategy is not vacuous: it yields every type, valid ones and refused ones."""
     drawn: list[str] = []
 
-    @settings(max_examples=200, deadline=None, database=None)
+    @settings(max_examples=400, deadline=None, database=None, derandomize=True)
     @given(shaped())
     def record(text: str) -> None:
         drawn.append(text)
