@@ -122,6 +122,7 @@ function onSchema(msg) {
       busy(true);
       send({type: "setup", model: r.model, params: r.params});
       if (r.speed !== undefined) send({type: "speed", value: r.speed});
+      if ($("unhappy").checked) send({type: "view", unhappy: true});
     }
   }
   $("version").textContent = msg.version;
