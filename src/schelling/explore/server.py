@@ -41,7 +41,6 @@ from .schema import MODELS
 from .session import Session
 
 STATIC = Path(__file__).parent / "static"
-LOCAL_HOSTS = ("127.0.0.1", "localhost", "::1")
 
 
 def _same_origin(ws: WebSocket) -> bool:
