@@ -22,7 +22,8 @@ from .errors import SchellingError
 #: or a script pays only for the parts it touches (the whole package takes about 1.8 s to
 #: import: numba, scipy, xarray, matplotlib).
 _LAZY: dict[str, str] = {
-    "figures": ".figures", "rules": ".rules", "sweep": ".sweep",
+    "figures": ".figures", "rules": ".rules", "studies": ".studies", "sweep": ".sweep",
+    "explore": ".explore",  # the package; called, the notebook explorer
     "Lattice": ".lattice", "LatticeEnsemble": ".lattice",
     "build_report": ".report", "reproduce": ".report",
     "Ensemble": ".results", "load": ".results", "read_provenance": ".results", "save": ".results",
@@ -60,11 +61,13 @@ __all__ = [
     "WellMixedEnsemble",
     "__version__",
     "build_report",
+    "explore",
     "figures",
     "load",
     "read_provenance",
     "reproduce",
     "rules",
     "save",
+    "studies",
     "sweep",
 ]

@@ -3,10 +3,10 @@
 A sweep is a TOML file (see ``examples/``), or the same options given here::
 
     schelling sweep run examples/sweep_meanfield.toml --out runs/mf
-    schelling sweep run --kind test.random_walk --set n_steps=50 \\
-        --grid 'drift=[0, 0.5]' --grid sigma=0.5:1.5:3 --replicates 4 --seed 1 --out runs/rw
-    schelling sweep status runs/rw
-    schelling sweep collect runs/rw --format csv
+    schelling sweep run --kind wellmixed.simulate --set K=9 --set T=3 --set N=200 \\
+        --set t_max=50 --grid 'rho=[0.05, 0.1]' --replicates 4 --seed 1 --out runs/wm
+    schelling sweep status runs/wm
+    schelling sweep collect runs/wm --format csv
 
 Values take TOML syntax (``0.5``, ``"euler"`` or just ``euler``, ``[1, 2]``,
 ``{start = 0, stop = 1, num = 11}``); ``START:STOP:NUM`` is a range of NUM
@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import SchellingError
-from ..sweep.spec import MAX_TASKS
+from ..sweep.limits import MAX_TASKS
 from ._common import Parsers, positive_int, seed_arg, workers_arg
 
 
@@ -58,7 +58,9 @@ def _assignments(items: list[str] | None, option: str, grid: bool) -> dict[str, 
 
 
 def _spec(args: argparse.Namespace):
+    from ..studies import register_kinds
     from ..sweep.spec import SweepSpec, parse_toml, read_sweep_file, spec_from_options
+    register_kinds()  # the studies' sweep kinds
 
     overrides = {
         "kind": args.kind,
@@ -102,21 +104,27 @@ def _run(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
 
 
 def _status(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
+    from ..studies import register_kinds
     from ..sweep import status
+    register_kinds()  # the studies' sweep kinds
 
     result = status(args.directory)
     return result.summary(), result.to_dict()
 
 
 def _collect(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
+    from ..studies import register_kinds
     from ..sweep import collect
+    register_kinds()  # the studies' sweep kinds
 
     result = collect(args.directory, format=args.format)
     return result.summary(), result.to_dict()
 
 
 def _kinds(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
+    from ..studies import register_kinds
     from ..sweep.tasks import REQUIRED, kinds
+    register_kinds()  # the studies' sweep kinds
 
     lines = []
     payload = {}

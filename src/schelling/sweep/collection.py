@@ -71,15 +71,23 @@ class Collection:
                 "columns": list(self.table.columns), "dims": dict(self.dataset.sizes),
                 "total": self.total, "done": self.done, "failed": self.failed}
 
+    def _repr_html_(self) -> str:  # a notebook shows it so
+        from ..display import collection_html
+        return collection_html(self)
+
 
 def _versions() -> dict[str, str]:
-    import dask
+    from importlib.metadata import PackageNotFoundError, version
 
     from .. import __version__
 
+    try:  # an optional dependency (the dask extra)
+        dask = version("dask")
+    except PackageNotFoundError:
+        dask = "not installed"
     return {"schelling": __version__, "python": platform.python_version(),
             "numpy": np.__version__, "pandas": pd.__version__, "xarray": xr.__version__,
-            "dask": dask.__version__}
+            "dask": dask}
 
 
 def build(directory: str | os.PathLike[str]) -> tuple[pd.DataFrame, xr.Dataset, dict[str, Any]]:

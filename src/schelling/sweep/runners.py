@@ -27,6 +27,8 @@ recorded as failed, and a rerun against a running scheduler does the rest.
 from __future__ import annotations
 
 import contextlib
+import contextvars
+import importlib.util
 import math
 import multiprocessing
 import os
@@ -35,7 +37,7 @@ import threading
 import time
 import warnings
 from collections import deque
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
@@ -71,6 +73,8 @@ DASK_ATTEMPTS = 3
 #: Dask run is going on they are quietened (CRITICAL only), and :class:`SchedulerLost` says
 #: what happened in one line.
 DASK_LOGGERS = ("distributed", "tornado", "asyncio")
+#: What --scheduler says when Dask (an extra) is not installed.
+DASK_MISSING = "--scheduler needs Dask, an optional extra: pip install 'schelling[dask]'"
 
 
 class SchedulerLost(SchellingError):
@@ -204,12 +208,16 @@ def _worker_init(runner: int) -> None:
     threading.Thread(target=_watch_runner, args=(runner,), daemon=True).start()
 
 
-def _mp_context() -> Any:
+def _mp_context(preload: Iterable[str] = ()) -> Any:
+    """The start method of the worker processes: ``forkserver`` (``spawn`` where there is
+    none). The server imports ``schelling.sweep.tasks`` and ``preload`` (the modules the first
+    pool's tasks need) when it starts, once per process; every worker of every later pool is
+    forked from it with them imported, so a study of many sweeps pays for numba once."""
     methods = multiprocessing.get_all_start_methods()
     if "forkserver" not in methods:  # pragma: no cover - not POSIX
         return multiprocessing.get_context("spawn")
     ctx = multiprocessing.get_context("forkserver")
-    ctx.set_forkserver_preload(["schelling.sweep.tasks"])  # workers start with it imported
+    ctx.set_forkserver_preload(["schelling.sweep.tasks", *preload])
     return ctx
 
 
@@ -219,12 +227,14 @@ class ProcessBackend:
     name = "processes"
     max_restarts = 5
 
-    def __init__(self, workers: int) -> None:
+    def __init__(self, workers: int, preload: Iterable[str] = ()) -> None:
         self.workers = workers
+        self.preload = tuple(preload)
         self._executor: ProcessPoolExecutor | None = None
 
     def _start(self) -> ProcessPoolExecutor:
-        self._executor = ProcessPoolExecutor(max_workers=self.workers, mp_context=_mp_context(),
+        self._executor = ProcessPoolExecutor(max_workers=self.workers,
+                                             mp_context=_mp_context(self.preload),
                                              initializer=_worker_init,
                                              initargs=(os.getpid(),))
         return self._executor
@@ -270,7 +280,7 @@ class ProcessBackend:
 
     def _one_by_one(self, tasks: list[Task]) -> Iterator[Record]:
         for task in tasks:
-            with ProcessPoolExecutor(max_workers=1, mp_context=_mp_context(),
+            with ProcessPoolExecutor(max_workers=1, mp_context=_mp_context(self.preload),
                                      initializer=_worker_init,
                                      initargs=(os.getpid(),)) as ex:
                 try:
@@ -294,9 +304,8 @@ class DaskBackend:
                  client: Any = None) -> None:
         try:
             from distributed import Client, LocalCluster
-        except ImportError:  # pragma: no cover - a declared dependency
-            raise SchellingError("--scheduler needs dask.distributed: pip install "
-                                 "'dask[distributed]'") from None
+        except ImportError:
+            raise SchellingError(DASK_MISSING) from None
         self._own_client = client is None
         self._cluster = None
         if client is not None:
@@ -413,16 +422,98 @@ def check_backend(workers: int | None = None, scheduler: str | None = None) -> N
     if workers is not None and scheduler not in (None, "local"):
         raise SchellingError("--workers goes with local runs or --scheduler local; "
                              "a tcp:// cluster has the workers it has")
+    if scheduler is not None and importlib.util.find_spec("distributed") is None:
+        raise SchellingError(DASK_MISSING)
 
 
 def make_backend(workers: int | None = None, scheduler: str | None = None,
-                 client: Any = None) -> SerialBackend | ProcessBackend | DaskBackend:
-    """Choose the backend for ``--workers`` / ``--scheduler`` (or a dask ``client``)."""
+                 client: Any = None, preload: Iterable[str] = ()
+                 ) -> SerialBackend | ProcessBackend | DaskBackend:
+    """Choose the backend for ``--workers`` / ``--scheduler`` (or a dask ``client``);
+    ``preload``: modules the local worker processes start with (see :func:`_mp_context`)."""
     check_backend(workers, scheduler)
     if client is not None or scheduler is not None:
         return DaskBackend(scheduler, workers, client)
     workers = workers or default_workers()
-    return SerialBackend() if workers == 1 else ProcessBackend(workers)
+    return SerialBackend() if workers == 1 else ProcessBackend(workers, preload)
+
+
+# ---------------------------------------------------------------------------------------
+# Plain calls: the same pools for work that is not a stored task (a figure's curves)
+# ---------------------------------------------------------------------------------------
+
+
+_SCHEDULER: contextvars.ContextVar[str | None] = contextvars.ContextVar("scheduler",
+                                                                       default=None)
+
+
+@contextlib.contextmanager
+def use_scheduler(scheduler: str | None) -> Iterator[None]:
+    """Within the block, :func:`run` and :func:`map_calls` called without ``scheduler``,
+    ``client`` or ``workers`` run on the Dask cluster ``scheduler`` (``"local"`` or an
+    address; None: local processes). So a study, which runs many sweeps, goes to a cluster
+    as a whole: ``with use_scheduler("tcp://..."): study.run(...)``."""
+    check_backend(None, scheduler)
+    token = _SCHEDULER.set(scheduler)
+    try:
+        yield
+    finally:
+        _SCHEDULER.reset(token)
+
+
+def current_scheduler() -> str | None:
+    """The scheduler set by the enclosing :func:`use_scheduler` block (None: local)."""
+    return _SCHEDULER.get()
+
+
+def _default_scheduler(workers: int | None, scheduler: str | None, client: Any) -> str | None:
+    if scheduler is None and client is None and workers is None:
+        return _SCHEDULER.get()
+    return scheduler
+
+
+def map_calls(func: Callable[..., Any], calls: Sequence[Mapping[str, Any]], *,
+              workers: int | None = None, scheduler: str | None = None, client: Any = None,
+              preload: Sequence[str] = ()) -> Iterator[tuple[int, Any]]:
+    """``func(**calls[i])`` for every ``i``, in parallel: ``(i, result)`` as each finishes.
+
+    The backends of :func:`run` without its store: ``workers`` local processes (1: here, in
+    order) or Dask (``scheduler=``/``client=``). ``func`` must be a module-level function; an
+    error in a call is raised here. Nothing is seeded here: each call carries its own seed.
+    ``preload``: modules the calls need, imported once by the worker processes' server.
+    """
+    scheduler = _default_scheduler(workers, scheduler, client)
+    check_backend(workers, scheduler)
+    if client is None and scheduler is None:
+        workers = workers or default_workers()
+        if workers == 1 or len(calls) <= 1:
+            for i, kwargs in enumerate(calls):
+                yield i, func(**kwargs)
+            return
+        modules = [m for m in (func.__module__, *preload) if m != "__main__"]
+        pool = ProcessPoolExecutor(max_workers=min(workers, len(calls)),
+                                   mp_context=_mp_context(modules),
+                                   initializer=_worker_init, initargs=(os.getpid(),))
+        try:
+            pending = {pool.submit(func, **kwargs): i for i, kwargs in enumerate(calls)}
+            while pending:
+                done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                for fut in done:
+                    yield pending.pop(fut), fut.result()
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
+        return
+    backend = DaskBackend(scheduler, workers, client)
+    try:
+        from distributed import as_completed
+
+        futures = {backend.client.submit(func, pure=False, **kwargs): i
+                   for i, kwargs in enumerate(calls)}
+        with _quiet(DASK_LOGGERS):
+            for fut in as_completed(list(futures)):
+                yield futures[fut], fut.result()
+    finally:
+        backend.close()
 
 
 # ---------------------------------------------------------------------------------------
@@ -471,6 +562,10 @@ class SweepStatus:
                           "error": f.error} for f in self.failures],
         }
 
+    def _repr_html_(self) -> str:  # a notebook shows it so
+        from ..display import sweep_status_html
+        return sweep_status_html(self)
+
     def summary(self) -> str:
         seed = "deterministic" if self.seed is None else f"seed {self.seed}"
         lines = [f"sweep {self.directory}: {self.kind}, {seed}",
@@ -514,6 +609,14 @@ def status(directory: str | os.PathLike[str]) -> SweepStatus:
                        failures=failures)
 
 
+def _preload(kind: str) -> list[str]:
+    """The modules a kind's tasks need: where it was registered, and what it declares."""
+    from .tasks import get_kind
+
+    k = get_kind(kind)
+    return [m for m in (k.module, *k.preload) if m and not m.startswith("schelling.sweep.")]
+
+
 def _progress_bar(total: int, initial: int, enabled: bool | None) -> Any:
     from tqdm.auto import tqdm
 
@@ -546,6 +649,7 @@ def run(
     more than :data:`schelling.sweep.spec.MAX_TASKS` tasks runs only with ``yes``.
     """
     spec = sweep if isinstance(sweep, SweepSpec) else load_spec(Path(sweep))
+    scheduler = _default_scheduler(workers, scheduler, client)
     check_backend(workers, scheduler)
     check_task_count(spec, yes)
     store = SweepStore(out)
@@ -561,7 +665,7 @@ def run(
         n_before = len(skip)  # the folder holds this sweep's tasks only
         ran = 0
         t0 = time.perf_counter()
-        backend = make_backend(workers, scheduler, client)
+        backend = make_backend(workers, scheduler, client, preload=_preload(spec.kind))
         bar = _progress_bar(spec.n_tasks, n_before, progress)
         n_failed = 0
         try:

@@ -1,6 +1,6 @@
 """The registry of task kinds a sweep can run, and the code that runs one task.
 
-A *task kind* is a name (``"wellmixed.meanfield"``, ``"test.random_walk"``...)
+A *task kind* is a name (``"wellmixed.meanfield"``, ``"ring.simulate"``...)
 bound to an adapter ``f(params, seed) -> dict`` and a declaration of the
 parameters it takes. The adapter returns ``{"scalars": {...}, "series": {...}}``:
 ``scalars`` maps names to numbers or strings (one value per task: a row of the
@@ -13,6 +13,12 @@ kernels, and so that a model not yet installed only fails the tasks that use it.
 
 A kind written ``"package.module:function"`` names a user's own adapter, imported
 on first use (in every worker): it takes any parameters.
+
+A kind registered elsewhere (the studies register theirs when :mod:`schelling.studies` is
+imported) records the module that registered it, and each task carries that module's name, so
+that a worker process imports it before running the task. The environment variable
+``SCHELLING_SWEEP_PLUGINS`` (module names, comma-separated) names further modules to import for
+their kinds, in every process, the first time an unknown kind is asked for.
 """
 
 from __future__ import annotations
@@ -20,6 +26,7 @@ from __future__ import annotations
 import importlib
 import os
 import socket
+import sys
 import time
 import traceback
 from collections.abc import Callable, Mapping
@@ -30,86 +37,76 @@ from typing import Any
 import numpy as np
 
 from ..errors import SchellingError
+from ..params import REQUIRED, Number, Parameter, Parameters
+
+__all__ = ["REQUIRED", "Number", "Param", "TaskKind", "execute", "get_kind", "kinds",
+           "register_kind"]
 
 Adapter = Callable[[dict[str, Any], "int | None"], Mapping[str, Any]]
 
 
-class _Required:
-    def __repr__(self) -> str:
-        return "REQUIRED"
+Declared = Parameters | Callable[[], Parameters]
 
 
-#: Default of a parameter that every task must be given.
-REQUIRED: Any = _Required()
-
-class Number(float):
-    """Marker type of a parameter that may be an integer or a float (kept as given)."""
-
-
-_TYPE_NAMES = {int: "an integer", float: "a number", str: "a string", bool: "true or false",
-               Number: "a number"}
+def Param(type: type = float, default: Any = REQUIRED, help: str = "", **bounds: Any
+          ) -> Parameter:
+    """A parameter of a user's own task kind, declared in place (``Param(int, 100)``); it is
+    named by the key it is registered under. The package's own kinds take their parameters'
+    declarations from the models (:mod:`schelling.wellmixed.params`, ...)."""
+    return Parameter("", type, default, help, **bounds)
 
 
-@dataclass(frozen=True)
-class Param:
-    """One parameter of a task kind: its type and its default (or :data:`REQUIRED`)."""
-
-    type: type = float
-    default: Any = REQUIRED
-    help: str = ""
-
-    def coerce(self, name: str, value: Any) -> Any:
-        """Return ``value`` in the canonical type, so equal values give equal task identities."""
-        kind = self.type
-        if value is None and self.default is None:
-            return None
-        if isinstance(value, np.generic):
-            value = value.item()
-        ok = True
-        if kind is bool:
-            ok = isinstance(value, bool)
-        elif kind is int:
-            if isinstance(value, float) and value.is_integer():
-                value = int(value)
-            ok = isinstance(value, int) and not isinstance(value, bool)
-        elif kind is Number:
-            ok = isinstance(value, int | float) and not isinstance(value, bool)
-        elif kind is float:
-            ok = isinstance(value, int | float) and not isinstance(value, bool)
-            if ok:
-                value = float(value)
-        elif kind is str:
-            ok = isinstance(value, str)
-        if not ok:
-            raise SchellingError(f"{name} must be {_TYPE_NAMES.get(kind, kind)}; got {value!r}")
-        return value
+def _declared(params: Mapping[str, Parameter] | Parameters) -> Parameters:
+    if isinstance(params, Parameters):
+        return params
+    return Parameters(*(p.replace(name=k) for k, p in params.items()))
 
 
 @dataclass(frozen=True)
 class TaskKind:
     """A registered kind of task.
 
-    ``params`` maps each parameter name to its :class:`Param` (``None``: the
-    adapter takes any parameters, unchecked). ``check(params)`` (optional)
-    raises :class:`SchellingError` for a bad parameter point, cheaply, so that a
-    sweep file with a bad value is refused before anything runs.
+    ``declared`` holds the declarations of the parameters it takes (:class:`Parameters`, or a
+    function returning them, read whenever they are needed: a changed declaration shows at
+    once), ``None`` for an adapter that takes any parameters, unchecked. Every point of a
+    sweep is checked against the declared types, ranges and choices, then by ``check(params)``
+    (optional), which raises :class:`SchellingError` for what only the model knows, cheaply,
+    so that a sweep file with a bad value is refused before anything runs.
     """
 
     name: str
     adapter: Adapter
     stochastic: bool
-    params: Mapping[str, Param] | None = None
+    declared: Declared | None = None
     check: Callable[[dict[str, Any]], None] | None = None
     description: str = ""
     takes_times: bool = False
+    #: The module that registered the kind (a worker imports it to find the kind).
+    module: str = ""
+    #: Modules the adapter imports (its model): local worker processes start with them.
+    preload: tuple[str, ...] = ()
+
+    @property
+    def params(self) -> Parameters | None:
+        """The declared parameters (None: any, unchecked)."""
+        d = self.declared
+        return d() if callable(d) else d
 
     def resolve(self, params: Mapping[str, Any]) -> dict[str, Any]:
         """The parameters with defaults filled in (what the adapter sees)."""
-        if self.params is None:
+        declared = self.params
+        if declared is None:
             return dict(params)
-        out = {k: p.default for k, p in self.params.items() if p.default is not REQUIRED}
-        out.update(params)
-        return out
+        return {**declared.defaults(), **params}
+
+    def validate(self, params: Mapping[str, Any]) -> None:
+        """Check one point: its values against their declarations, then the kind's own
+        check on the resolved point."""
+        declared = self.params
+        if declared is not None:
+            declared.check(params, what=f"kind {self.name!r}")
+        if self.check is not None:
+            self.check(self.resolve(params))
 
 
 _REGISTRY: dict[str, TaskKind] = {}
@@ -120,34 +117,67 @@ def register_kind(
     adapter: Adapter,
     *,
     stochastic: bool,
-    params: Mapping[str, Param] | None = None,
+    params: Mapping[str, Parameter] | Declared | None = None,
     check: Callable[[dict[str, Any]], None] | None = None,
     description: str = "",
     takes_times: bool = False,
     replace: bool = False,
+    preload: tuple[str, ...] = (),
 ) -> TaskKind:
     """Add a task kind to the registry (``replace=True`` to overwrite one).
 
+    ``params``: the declarations (:class:`~schelling.params.Parameters`, a function returning
+    them, or a mapping of names to :func:`Param`), or None for any parameters.
+
     ``takes_times``: the adapter takes a keyword ``times`` (the sweep's time grid,
     or None) and records its series there itself; otherwise its series are put on
-    the grid by linear interpolation.
+    the grid by linear interpolation. ``preload``: modules the adapter imports (its model),
+    imported once by the local worker processes' server rather than by every worker.
     """
     if name in _REGISTRY and not replace:
         raise SchellingError(f"task kind {name!r} is already registered")
-    kind = TaskKind(name=name, adapter=adapter, stochastic=stochastic,
-                    params=dict(params) if params is not None else None,
-                    check=check, description=description, takes_times=takes_times)
+    declared = params if params is None or callable(params) else _declared(params)
+    kind = TaskKind(name=name, adapter=adapter, stochastic=stochastic, declared=declared,
+                    check=check, description=description, takes_times=takes_times,
+                    module=getattr(adapter, "__module__", "") or "", preload=tuple(preload))
     _REGISTRY[name] = kind
     return kind
 
 
+#: The environment variable naming modules to import for the task kinds they register.
+PLUGINS_VARIABLE = "SCHELLING_SWEEP_PLUGINS"
+_plugins_loaded = False
+
+
+def _load_plugins() -> None:
+    """Import the modules named in ``$SCHELLING_SWEEP_PLUGINS`` (once per process)."""
+    global _plugins_loaded
+    if _plugins_loaded:
+        return
+    _plugins_loaded = True
+    for name in filter(None, (n.strip() for n in os.environ.get(PLUGINS_VARIABLE, "").split(","))):
+        try:
+            importlib.import_module(name)
+        except ImportError as err:
+            raise SchellingError(f"{PLUGINS_VARIABLE}: cannot import {name!r} ({err})") from None
+
+
+def load_kind_module(module: str | None) -> None:
+    """Import ``module`` (where a task's kind was registered), unless it is loaded already."""
+    if module and module not in sys.modules:
+        importlib.import_module(module)
+
+
 def kinds() -> dict[str, TaskKind]:
     """All registered task kinds, by name."""
+    _load_plugins()
     return dict(_REGISTRY)
 
 
 def get_kind(name: str) -> TaskKind:
     """The task kind called ``name`` (or a ``"module:function"`` adapter)."""
+    if name not in _REGISTRY:
+        _load_plugins()
     if name in _REGISTRY:
         return _REGISTRY[name]
     if ":" in name:
@@ -248,6 +278,8 @@ def execute(task: Mapping[str, Any]) -> dict[str, Any]:
         "pid": os.getpid(),
     }
     try:
+        if task["kind"] not in _REGISTRY:
+            load_kind_module(task.get("module"))
         kind = get_kind(task["kind"])
         params = kind.resolve(task["params"])
         want_series = task.get("record", "final") == "series"
@@ -275,58 +307,6 @@ def execute(task: Mapping[str, Any]) -> dict[str, Any]:
 def execute_batch(tasks: list[Mapping[str, Any]]) -> list[dict[str, Any]]:
     """Run several tasks one after another (tiny tasks travel in batches)."""
     return [execute(task) for task in tasks]
-
-
-# ---------------------------------------------------------------------------------------
-# Built-in test kinds: cheap, seeded through numpy, no model needed
-# ---------------------------------------------------------------------------------------
-
-
-def _random_walk(params: dict[str, Any], seed: int | None) -> dict[str, Any]:
-    """A Gaussian random walk x_{k+1} = x_k + drift + sigma * xi_k, seeded through numpy."""
-    rng = np.random.default_rng(seed)
-    n = params["n_steps"]
-    steps = params["drift"] + params["sigma"] * rng.standard_normal(n)
-    x = np.concatenate([[0.0], np.cumsum(steps)])
-    if params["sleep"] > 0:
-        time.sleep(params["sleep"])
-    return {
-        "scalars": {"x_final": float(x[-1]), "x_max": float(x.max()), "n_steps": n},
-        "series": {"t": np.arange(n + 1, dtype=float), "x": x},
-    }
-
-
-def _check_random_walk(params: dict[str, Any]) -> None:
-    if params["n_steps"] < 1:
-        raise SchellingError(f"n_steps must be at least 1; got n_steps={params['n_steps']}")
-    if params["sigma"] < 0:
-        raise SchellingError(f"sigma must be non-negative; got sigma={params['sigma']}")
-
-
-def _fail(params: dict[str, Any], seed: int | None) -> dict[str, Any]:
-    """Returns y = 2 x; raises RuntimeError when x == fail_at, or with ``crash = true`` kills
-    its own process there (to test how failures and dying workers are handled)."""
-    x = params["x"]
-    if x == params["fail_at"]:
-        if params["crash"]:
-            os._exit(3)
-        raise RuntimeError(f"test.fail was told to fail at x={x}")
-    return {"scalars": {"y": 2 * x, "u": float(np.random.default_rng(seed).random())}}
-
-
-register_kind(
-    "test.random_walk", _random_walk, stochastic=True,
-    params={"n_steps": Param(int, 100), "drift": Param(float, 0.0),
-            "sigma": Param(float, 1.0), "sleep": Param(float, 0.0)},
-    check=_check_random_walk,
-    description="test: a seeded Gaussian random walk (x over t = 0..n_steps)",
-)
-
-register_kind(
-    "test.fail", _fail, stochastic=True,
-    params={"x": Param(float), "fail_at": Param(float, 0.0), "crash": Param(bool, False)},
-    description="test: y = 2x, raising (or with crash = true, dying) for x == fail_at",
-)
 
 
 from . import adapters as _adapters  # noqa: E402  (registers the model kinds)

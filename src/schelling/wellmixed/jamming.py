@@ -24,8 +24,8 @@ from ..errors import SchellingError
 from ..progress import bar
 from ..results import provenance
 from ..validation import check_meanfield, check_rho
+from .definition import WellMixedParams as WellMixed  # the parameters, not the facade
 from .meanfield import Method, Trajectory, integrate
-from .model import WellMixed
 from .settling import SettlingCriterion
 
 #: The rho grid scanned upwards to bracket the first jammed -> segregated change.
@@ -138,6 +138,10 @@ class JammingPoint:
         d["uncertainty"] = self.uncertainty
         d["eigenvalue_estimate"] = self.eigenvalue_estimate
         return d
+
+    def _repr_html_(self) -> str:  # a notebook shows it so
+        from ..display import jamming_point_html
+        return jamming_point_html(self)
 
 
 def _scan_bracket(model: WellMixed, choice: IntegratorChoice, on_run: Callable[[], None]

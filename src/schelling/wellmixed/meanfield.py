@@ -44,7 +44,7 @@ from ..progress import bar
 from ..results import provenance, save
 from ..validation import check_rho
 from . import _meanfield_kernels as kern
-from .model import WellMixed
+from .definition import WellMixedParams as WellMixed  # the parameters, not the facade
 from .observables import interface_density, patch_interface_weights
 from .settling import DEFAULT as DEFAULT_SETTLING
 from .settling import SettlingCriterion
@@ -626,6 +626,14 @@ class Trajectory:
 
     def save(self, path: str) -> None:
         save(self.to_xarray(), path)
+
+    def _repr_html_(self) -> str:  # a notebook shows it so
+        from ..display import trajectory_html
+        return trajectory_html(self)
+
+    def __repr__(self) -> str:  # short: the arrays are in to_xarray()
+        from ..display import short_repr
+        return short_repr(self, ('model', 'rho', 'method', 'outcome', 'x_inf', 't_end'))
 
 
 def _settled(model: WellMixed, F: np.ndarray, rate_norm: float, plateau: bool = False,

@@ -41,8 +41,9 @@ from ..progress import bar
 from ..results import Ensemble, provenance
 from ..seeds import SeedLike, resolve_seed
 from ..validation import check_rho
-from .model import WellMixed
+from .definition import WellMixedParams
 from .observables import patch_interface_weights
+from .params import JAM_THRESHOLD
 
 __all__ = [
     "DEFAULT_CRITERION",
@@ -97,7 +98,7 @@ class UnjammingCriterion:
     237 (N = 100) to 274 (N = 1e5) time units from ``upper`` to ``lower``.
     """
 
-    lower: float = 0.25
+    lower: float = JAM_THRESHOLD
     upper: float = 0.40
     settled: float = 0.10
 
@@ -159,7 +160,7 @@ def schmitt_unjamming_time(t: Sequence[float] | np.ndarray, x: Sequence[float] |
 # ---------------------------------------------------------------------------------------
 # absorbing states
 # ---------------------------------------------------------------------------------------
-def movable(model: WellMixed, counts: np.ndarray) -> np.ndarray:
+def movable(model: WellMixedParams, counts: np.ndarray) -> np.ndarray:
     """How many (origin, destination) residence pairs would change the city's state counts.
 
     ``sum_c sum_{s, s'} n_s (n_s' - delta_ss') c_s v_s' [p_c(s, s') > 0]`` over the agent types c
@@ -344,7 +345,7 @@ class Prediction:
     time: float
 
 
-def predict_fate(model: WellMixed, initial: np.ndarray, *, rho: float | None = None,
+def predict_fate(model: WellMixedParams, initial: np.ndarray, *, rho: float | None = None,
                  criterion: UnjammingCriterion = DEFAULT_CRITERION,
                  t_limit: float = DEFAULT_PREDICT_LIMIT, points: int = 50) -> Prediction:
     """Integrate eq. (2) from one city's own start and say whether it jams.
@@ -437,6 +438,10 @@ class CityFate:
     def unjammed(self) -> bool:
         return self.status == "unjammed"
 
+    def _repr_html_(self) -> str:  # a notebook shows it so
+        from ..display import city_fate_html
+        return city_fate_html(self)
+
 
 def _segment_length(N: int, record_every: float) -> float:
     """Length of the stretches a city is simulated in, a whole number of records.
@@ -481,23 +486,24 @@ def _default_record_every(t_max: float) -> float:
     return t_max / 1000.0
 
 
-def follow_city(model: WellMixed, N: int, rho: float, t_max: float, *, seed: int,
+def follow_city(model: WellMixedParams, N: int, rho: float, t_max: float, *, seed: int,
                 replicate: int = 0, criterion: UnjammingCriterion = DEFAULT_CRITERION,
                 record_every: float | None = None, predict: bool = True,
                 predict_limit: float = DEFAULT_PREDICT_LIMIT,
-                segment: float | None = None) -> CityFate:
+                segment: float | None = None, engine: str = "auto") -> CityFate:
     """Follow replicate ``replicate`` of a random city (N patches, vacancy density rho) until
     it is absorbed, or has unjammed and x < ``criterion.settled``, or until t_max.
 
     The city and its first stretch are replicate ``replicate`` of
-    ``simulate(model, N=N, rho=rho, seed=seed, ...)`` (the default engine, auto); stretch
+    ``simulate(model, N=N, rho=rho, seed=seed, engine=engine, ...)``; stretch
     k >= 1 continues from the counts with seed ``SeedSequence(seed, spawn_key=(replicate,
     k))``. x is recorded every ``record_every`` (default t_max/1000); the engine's exact
     first crossing of ``criterion.lower`` in each stretch refines the unjamming time
     (:func:`schmitt_unjamming_time`). The absorption time is the first record at which no
     move is possible (:func:`movable`). ``segment``: the length of the stretches (default:
     chosen for speed, see :func:`_segment_length`); it changes the random numbers, never the
-    law of the process.
+    law of the process. ``engine``: :func:`~schelling.wellmixed.stochastic.simulate`'s engine
+    (every engine runs the same process, but each draws its own cities from one seed).
     """
     from .stochastic import simulate
 
@@ -538,7 +544,7 @@ def follow_city(model: WellMixed, N: int, rho: float, t_max: float, *, seed: int
         local_t = (step_of[start:stop + 1] - s0) / N
         local_t_max = float(local_t[-1])
         common = {"t_max": local_t_max, "t_eval": local_t, "jam_threshold": criterion.lower,
-                  "record_counts": True, "progress": False}
+                  "record_counts": True, "progress": False, "engine": engine}
         if stretch == 0:
             ens = simulate(model, N=N, rho=rho, seed=seed, replicate_ids=[replicate], **common)
         else:
@@ -695,11 +701,15 @@ class UnjammingResult(Ensemble):
             out["agreement"] = self.agreement()
         return out
 
+    def _repr_html_(self) -> str:  # a notebook shows it so
+        from ..display import unjamming_html
+        return unjamming_html(self)
 
-def check_city_inputs(model: WellMixed, N: Any, rho: Any, t_max: Any, replicates: Any
+
+def check_city_inputs(model: WellMixedParams, N: Any, rho: Any, t_max: Any, replicates: Any
                       ) -> tuple[int, float, float, int]:
     """Validate (N >= 2, 0 < rho < 1, t_max > 0, replicates >= 1), or a clear SchellingError."""
-    if not isinstance(model, WellMixed):
+    if not isinstance(model, WellMixedParams):
         raise SchellingError(f"model must be a WellMixed(K, T); got {model!r}")
     N = _check_int("N", N, 2, "the number of patches")
     rho = check_rho(rho)
@@ -708,7 +718,7 @@ def check_city_inputs(model: WellMixed, N: Any, rho: Any, t_max: Any, replicates
     return N, rho, t_max, replicates
 
 
-def unjamming(model: WellMixed, N: int, rho: float, t_max: float, replicates: int = 100,
+def unjamming(model: WellMixedParams, N: int, rho: float, t_max: float, replicates: int = 100,
               seed: SeedLike = None, *, criterion: UnjammingCriterion | None = None,
               record_every: float | None = None, predict: bool = True,
               predict_limit: float = DEFAULT_PREDICT_LIMIT, confidence: float = CONFIDENCE,
@@ -759,7 +769,7 @@ def survival_summary(times: np.ndarray, unjammed: np.ndarray, t_max: float, *,
             "median_unjammed": conditional_median(times[unjammed], confidence=confidence)}
 
 
-def _result(model: WellMixed, N: int, rho: float, rho_eff: float, t_max: float, seed: int,
+def _result(model: WellMixedParams, N: int, rho: float, rho_eff: float, t_max: float, seed: int,
             criterion: UnjammingCriterion, fates: list[CityFate], predict: bool,
             confidence: float, record_every: float | None) -> UnjammingResult:
     status = np.array([f.status for f in fates])

@@ -31,53 +31,59 @@ window.explorer = app;  // for the tests and the curious
 app.send = (obj) => send(obj);
 
 // ---- the transport ---------------------------------------------------------------------
-// The one place that knows the messages travel over a websocket. A transport is made from
-// three handlers, onText(object), onBinary(ArrayBuffer) and onClose({code, reason}), and
-// offers send(object) and close(). Another page can bring its own: set
-// window.explorerTransport to a function of the same shape before this script runs.
-function websocketTransport(handlers) {
-  const proto = location.protocol === "https:" ? "wss:" : "ws:";
-  const query = new URLSearchParams(location.search);
-  const params = new URLSearchParams();
-  for (const key of ["model", "token"]) if (query.get(key)) params.set(key, query.get(key));
-  const qs = params.toString();
-  const ws = new WebSocket(`${proto}//${location.host}/ws` + (qs ? "?" + qs : ""));
-  ws.binaryType = "arraybuffer";
-  ws.onmessage = (ev) => (typeof ev.data === "string" ? handlers.onText(JSON.parse(ev.data)) : handlers.onBinary(ev.data));
-  ws.onclose = (ev) => handlers.onClose({code: ev.code, reason: ev.reason});
+// The one place that knows how the messages travel. A transport is an object with
+// open({text, binary, closed}) (text gets each parsed JSON message, binary each ArrayBuffer,
+// closed a reason, "" if none) and send(text). Here a websocket to the explorer's server (the
+// page's token, if its URL has one, goes along), unless the code embedding this page (the
+// notebook widget: the kernel is the server) passes its own as `explorerTransport`.
+function websocketTransport() {
+  let ws = null;
   return {
-    send(obj) { if (ws.readyState === WebSocket.OPEN) ws.send(JSON.stringify(obj)); },
-    close() { ws.close(); },
+    open(on) {
+      const proto = location.protocol === "https:" ? "wss:" : "ws:";
+      const query = new URLSearchParams(location.search);
+      const params = new URLSearchParams();
+      for (const key of ["model", "token"]) if (query.get(key)) params.set(key, query.get(key));
+      const qs = params.toString();
+      ws = new WebSocket(`${proto}//${location.host}/ws` + (qs ? "?" + qs : ""));
+      ws.binaryType = "arraybuffer";
+      ws.onmessage = (ev) => (typeof ev.data === "string" ? on.text(JSON.parse(ev.data)) : on.binary(ev.data));
+      ws.onclose = (ev) => on.closed(ev.reason || "");
+    },
+    send(text) { if (ws && ws.readyState === WebSocket.OPEN) ws.send(text); },
   };
 }
-const makeTransport = window.explorerTransport || websocketTransport;
+const embedded = typeof explorerTransport === "object";
 
 // ---- connection ------------------------------------------------------------------------
 function connect() {
   app.refused = null;
   app.connected = true;
-  app.transport = makeTransport({onText, onBinary, onClose: onDisconnect});
+  app.transport = embedded ? explorerTransport : websocketTransport();
+  app.transport.open({text: onText, binary: onBinary, closed: onDisconnect});
 }
 
 function send(obj) {
-  if (app.transport) app.transport.send(obj);
+  if (app.transport) app.transport.send(JSON.stringify(obj));
 }
 
-function onDisconnect(ev) {
+function onDisconnect(why) {
   app.transport = null;
   app.connected = false;
   busy(false);
   let text;
   if (app.refused) text = app.refused;
-  else if (ev.reason) text = `the explorer closed this tab (${ev.reason})`;
+  else if (why) text = `the explorer closed this tab (${why})`;
   else text = "the explorer's server went away (it stopped, or the network did)";
-  const run = app.saved ? " Reconnecting sets the same run up again: the same seed and parameters, from t = 0." : "";
+  // a page of its own can connect again; a page embedded elsewhere is reopened by its host
+  const run = app.saved && !embedded ? " Reconnecting sets the same run up again: the same seed and parameters, from t = 0." : "";
   showOffline(text + "." + run);
 }
 
 function showOffline(text) {
   $("offline-text").textContent = text;
   $("offline").hidden = false;
+  $("reconnect").hidden = embedded;
   $("play").textContent = "Play"; $("play").classList.remove("playing");
 }
 
@@ -125,6 +131,7 @@ function onSchema(msg) {
       if ($("unhappy").checked) send({type: "view", unhappy: true});
     }
   }
+  applyColours(Object.values(msg.models)[0].colours);
   $("version").textContent = msg.version;
   const nav = $("models");
   nav.innerHTML = "";
@@ -464,10 +471,20 @@ setInterval(() => {
 }, 1000);
 
 // ---- pictures ----------------------------------------------------------------------------
+function applyColours(c) {
+  // the package's colours (schelling.colours, sent with the schema): pictures and style sheet
+  app.colours = c;
+  app.lut = null;
+  const root = document.documentElement.style;
+  root.setProperty("--a", c.A);
+  root.setProperty("--b", c.B);
+}
+
 function palette() {
   if (app.lut) return app.lut;
   // the index codes: vacant, A, B, unhappy A, unhappy B, gap (as in render.py)
-  const colours = ["#ffffff", "#c0392b", "#5dade2", "#5b0f0a", "#154360", "#d5d8dc"];
+  const c = app.colours;
+  const colours = [c.vacant, c.A, c.B, c.unhappy_A, c.unhappy_B, c.gap];
   const lut = new Uint32Array(256);
   colours.forEach((c, i) => {
     const r = parseInt(c.slice(1, 3), 16), g = parseInt(c.slice(3, 5), 16), b = parseInt(c.slice(5, 7), 16);
@@ -540,12 +557,12 @@ function drawRing(h, payload) {
   for (let i = 0; i < N; i++) {
     const a = f[i], b = f[N + i];
     const x = m.l + i * bw + gap / 2, w = bw - gap;
-    ctx.fillStyle = "#eeeeee"; ctx.fillRect(x, m.t, w, ph);
-    ctx.fillStyle = "#c0392b"; ctx.fillRect(x, m.t + ph * (1 - a), w, ph * a);
-    ctx.fillStyle = "#5dade2"; ctx.fillRect(x, m.t + ph * (1 - a - b), w, ph * b);
+    ctx.fillStyle = app.colours.ring_vacant; ctx.fillRect(x, m.t, w, ph);
+    ctx.fillStyle = app.colours.A; ctx.fillRect(x, m.t + ph * (1 - a), w, ph * a);
+    ctx.fillStyle = app.colours.B; ctx.fillRect(x, m.t + ph * (1 - a - b), w, ph * b);
     if (h.mf_alpha) {
       const y = m.t + ph * (1 - h.mf_alpha[i]);
-      ctx.strokeStyle = "#222222"; ctx.lineWidth = 2;
+      ctx.strokeStyle = app.colours.theory; ctx.lineWidth = 2;
       ctx.beginPath(); ctx.moveTo(x, y); ctx.lineTo(x + w, y); ctx.stroke();
     }
   }
