@@ -10,13 +10,19 @@ being set up (until its first frame is on its way) the playing tabs hold their t
 :data:`NEWCOMER_WAIT`, so a newcomer is served first.
 
 The engines stay on the loop: the numba kernels are compiled without ``nogil``, so threads
-would take turns on the GIL all the same.
+would take turns on the GIL all the same. A set-up that computes a whole run in one engine call
+(Model B) would hold the GIL, and so the loop, for seconds: :func:`in_process` runs it in a
+worker process instead.
 """
 
 from __future__ import annotations
 
 import asyncio
+import atexit
+import multiprocessing
 import time
+from collections.abc import Callable
+from typing import Any
 
 #: the longest stretch of simulation of a tab playing alone, seconds
 TICK = 1 / 40
@@ -94,3 +100,40 @@ class Scheduler:
                 await asyncio.wait_for(self._clear.wait(), max(wait, 1e-3))
             except TimeoutError:
                 pass
+
+
+_pool: Any = None  # one worker process, started with the first set-up that needs it
+
+
+def _settle(fut: asyncio.Future[Any], value: Any, err: BaseException | None) -> None:
+    if not fut.done():
+        (fut.set_result(value) if err is None else fut.set_exception(err))
+
+
+async def in_process(fn: Callable[..., Any], *args: Any) -> Any:
+    """``fn(*args)`` in the worker process (its result and any error come back pickled), so
+    that an engine holding the GIL for seconds does not hold up the loop."""
+    global _pool
+    if _pool is None:
+        _pool = multiprocessing.get_context("spawn").Pool(1)
+        atexit.register(stop_worker)  # before the interpreter tears the pool's modules down
+    loop = asyncio.get_running_loop()
+    fut: asyncio.Future[Any] = loop.create_future()
+
+    def back(value: Any, err: BaseException | None) -> None:
+        try:
+            loop.call_soon_threadsafe(_settle, fut, value, err)
+        except RuntimeError:  # the loop has closed meanwhile: nobody waits any more
+            pass
+
+    _pool.apply_async(fn, args, callback=lambda v: back(v, None),
+                      error_callback=lambda e: back(None, e))
+    return await fut
+
+
+def stop_worker() -> None:
+    """End the worker process at once (a server that stops does not wait for a set-up)."""
+    global _pool
+    if _pool is not None:
+        _pool.terminate()
+        _pool = None

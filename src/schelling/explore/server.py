@@ -34,7 +34,7 @@ from starlette.websockets import WebSocket, WebSocketDisconnect
 from ..errors import SchellingError
 from . import protocol
 from .access import TokenGate, is_loopback, resolve_token
-from .fair import Scheduler
+from .fair import Scheduler, stop_worker
 from .film import FilmBudget
 from .limits import Limits
 from .schema import MODELS
@@ -116,11 +116,14 @@ async def _refuse_full(ws: WebSocket, cap: int) -> None:
 
 
 async def _serve_messages(ws: WebSocket, session: Session, idle: float) -> None:
-    """Hand the page's messages to its session until it goes, or says nothing for ``idle``
-    seconds (then it is closed, and its page offers to reconnect)."""
+    """Hand the page's messages to its session, in order, until it goes, or says nothing for
+    ``idle`` seconds (then it is closed, and its page offers to reconnect). The next message is
+    read while one is handled, so that a tab that goes (or a server that stops) does not wait
+    for a set-up under way."""
+    reading = asyncio.ensure_future(ws.receive())
     while True:
         try:
-            message = await asyncio.wait_for(ws.receive(), idle)
+            message = await asyncio.wait_for(reading, idle)
         except TimeoutError:
             span = f"{idle / 60:g} minutes" if idle >= 120 else f"{idle:g} s"
             await ws.close(code=1000, reason=f"closed after {span} without a message")
@@ -128,7 +131,19 @@ async def _serve_messages(ws: WebSocket, session: Session, idle: float) -> None:
         if message["type"] == "websocket.disconnect":
             return
         text = message.get("text")
-        await session.receive(text if text is not None else message.get("bytes"))
+        handling = asyncio.ensure_future(session.receive(text if text is not None
+                                                         else message.get("bytes")))
+        reading = asyncio.ensure_future(ws.receive())
+        await asyncio.wait({handling, reading}, return_when=asyncio.FIRST_COMPLETED)
+        if reading.done() and not reading.cancelled() and reading.exception() is None \
+                and reading.result()["type"] == "websocket.disconnect":
+            handling.cancel()
+            return
+        try:
+            await handling
+        except BaseException:
+            reading.cancel()
+            raise
 
 
 def _listen(host: str, port: int) -> socket.socket:
@@ -242,6 +257,7 @@ def serve(model: str = "lattice", host: str = "127.0.0.1", port: int = 8050,
             pass
         finally:
             sock.close()
+            stop_worker()
     return url
 
 

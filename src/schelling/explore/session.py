@@ -23,7 +23,7 @@ import numpy as np
 from ..errors import SchellingError
 from . import protocol
 from .export import export
-from .fair import Scheduler
+from .fair import Scheduler, in_process
 from .film import FILM_BYTES, FILM_FRAMES, Film, FilmBudget
 from .runs import RingRun, Run, make_run
 from .schema import MODELS, SCHEMAS, schema_json
@@ -34,6 +34,8 @@ TICK_PERIOD = 1 / 30
 YIELD = 2e-4
 #: observations cost at most this share of the time
 OBSERVE_SHARE = 0.1
+#: the models whose set-up computes the whole run in one engine call: built in a process
+OFF_LOOP = frozenset({"ring"})
 __all__ = ["FILM_BYTES", "FILM_FRAMES", "Film", "Session"]
 
 
@@ -270,8 +272,10 @@ class Session:
     async def _setup(self, model: str, params: dict[str, Any]) -> None:
         # built in a thread (Model B computes its whole run, a mean field takes a while): the
         # other tabs, and this one's current run, go on meanwhile
-        run = await asyncio.to_thread(make_run, model, params)  # a SchellingError leaves the
-        curves, notes = await theory_of(run)  # current run as it was
+        # (Model B's in a process: its engine holds the GIL for the whole run)
+        build = in_process if model in OFF_LOOP else asyncio.to_thread
+        run = await build(make_run, model, params)  # a SchellingError leaves the current run
+        curves, notes = await theory_of(run)  # as it was
         if self.run is None or model != self.run.model:
             self.speed = float(SCHEMAS[model].default_speed)
         self.run = run
