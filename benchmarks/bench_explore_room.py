@@ -297,6 +297,45 @@ async def room(url: str, L: int, clients: int, seconds: float, newcomers: int,
             "cap": cap}
 
 
+async def model_b_setup(url: str, L: int, clients: int) -> dict:
+    """``clients`` tabs play; one more sets Model B up (its default run, computed whole). The
+    longest wait for a frame of any player while it does, and the set-up's own time."""
+    tabs = [Tab(url, L) for _ in range(clients)]
+    tasks = [asyncio.create_task(t.play(time.perf_counter() + 120)) for t in tabs]
+    end = time.perf_counter() + 60
+    while time.perf_counter() < end and min(len(t.times) for t in tabs) < 3:
+        await asyncio.sleep(0.1)
+    async with connect(url, max_size=2**24, compression=None, open_timeout=30) as ws:
+        while not isinstance(await asyncio.wait_for(ws.recv(), 30), bytes):
+            pass
+        await ws.send(json.dumps({"type": "setup", "model": "ring", "params": {}}))
+        t0 = time.perf_counter()
+        while True:
+            msg = await asyncio.wait_for(ws.recv(), 60)
+            if isinstance(msg, str) and json.loads(msg)["type"] == "state":
+                break
+        t1 = time.perf_counter()
+    for t in tabs:
+        t.stop.set()
+        t.report.set()
+    await asyncio.wait_for(asyncio.gather(*tasks), 60)
+    gaps = []
+    for t in tabs:
+        marks = [t0, *[x for x in t.times if t0 <= x < t1], t1]
+        gaps.append(max(b - a for a, b in itertools.pairwise(marks)))
+    return {"L": L, "clients": clients, "setup_s": t1 - t0, "players_longest_gap_s": max(gaps)}
+
+
+def measure_model_b(variant: str, src: Path | None, args: argparse.Namespace) -> dict:
+    server = Server(src, [])
+    try:
+        row = asyncio.run(model_b_setup(server.url, 200, args.model_b_clients))
+    finally:
+        server.stop()
+    row["variant"] = variant
+    return row
+
+
 def measure(variant: str, src: Path | None, L: int, args: argparse.Namespace) -> dict:
     extra = []
     if variant == "now":
@@ -354,6 +393,8 @@ def main() -> None:
                     help="the commit of the server before (default 0816dc3)")
     ap.add_argument("--only-now", action="store_true", help="skip the server before")
     ap.add_argument("--quick", action="store_true", help="8 clients, 3 s, one newcomer")
+    ap.add_argument("--model-b-clients", type=int, default=10,
+                    help="players while a tab sets Model B up (0: skip that part)")
     args = ap.parse_args()
     if args.quick:
         args.clients, args.seconds, args.newcomers = 8, 3.0, 1
@@ -366,17 +407,23 @@ def main() -> None:
         for variant, src in variants:
             print(f"L = {L}, {args.clients} tabs, server {variant} ...", flush=True)
             rows.append(measure(variant, src, L, args))
+    model_b = [measure_model_b(variant, src, args) for variant, src in variants] \
+        if args.model_b_clients else []
     load = (load_before, os.getloadavg())
     print(f"{args.clients} tabs playing flat out (lattice, twin, rho = {RHO}); "
           f"fps over {args.seconds:g} s; films' budget now {args.memory}")
     show(rows)
+    for r in model_b:
+        print(f"a tab sets Model B up while {r['clients']} play at L = 200, server "
+              f"{r['variant']}: set-up {r['setup_s']:.2f} s, the players' longest wait for a "
+              f"frame {r['players_longest_gap_s']:.2f} s")
     print(f"load average (1, 5, 15 min) before {load[0]}, after {load[1]} on {os.cpu_count()} "
           "cores")
     out = ROOT / "benchmarks" / "results" / "explore_room.json"
     out.parent.mkdir(exist_ok=True)
     out.write_text(json.dumps({"machine": machine(), "load_average": load,
                                "baseline": args.baseline, "rho": RHO, "args": vars(args),
-                               "rows": rows}, indent=2))
+                               "rows": rows, "model_b_setup": model_b}, indent=2))
     print(f"written to {out}")
 
 
