@@ -7,7 +7,7 @@ const FRAME = 1, FILE = 2;
 const $ = (id) => document.getElementById(id);
 
 const app = {
-  ws: null,
+  transport: null,    // how messages travel (see the transport below)
   schema: null,       // model name -> schema
   model: null,        // the model shown
   state: null,        // the last state message
@@ -30,25 +30,76 @@ const app = {
 window.explorer = app;  // for the tests and the curious
 app.send = (obj) => send(obj);
 
+// ---- the transport ---------------------------------------------------------------------
+// The one place that knows how the messages travel. A transport is an object with
+// open({text, binary, closed}) (text gets each parsed JSON message, binary each ArrayBuffer,
+// closed a reason, "" if none) and send(text). Here a websocket to the explorer's server (the
+// page's token, if its URL has one, goes along), unless the code embedding this page (the
+// notebook widget: the kernel is the server) passes its own as `explorerTransport`.
+function websocketTransport() {
+  let ws = null;
+  return {
+    open(on) {
+      const proto = location.protocol === "https:" ? "wss:" : "ws:";
+      const query = new URLSearchParams(location.search);
+      const params = new URLSearchParams();
+      for (const key of ["model", "token"]) if (query.get(key)) params.set(key, query.get(key));
+      const qs = params.toString();
+      ws = new WebSocket(`${proto}//${location.host}/ws` + (qs ? "?" + qs : ""));
+      ws.binaryType = "arraybuffer";
+      ws.onmessage = (ev) => (typeof ev.data === "string" ? on.text(JSON.parse(ev.data)) : on.binary(ev.data));
+      ws.onclose = (ev) => on.closed(ev.reason || "");
+    },
+    send(text) { if (ws && ws.readyState === WebSocket.OPEN) ws.send(text); },
+  };
+}
+const embedded = typeof explorerTransport === "object";
+
 // ---- connection ------------------------------------------------------------------------
 function connect() {
-  const proto = location.protocol === "https:" ? "wss:" : "ws:";
-  const query = new URLSearchParams(location.search);
-  const model = query.get("model");
-  const ws = new WebSocket(`${proto}//${location.host}/ws` + (model ? `?model=${encodeURIComponent(model)}` : ""));
-  ws.binaryType = "arraybuffer";
-  ws.onmessage = (ev) => (typeof ev.data === "string" ? onText(JSON.parse(ev.data)) : onBinary(ev.data));
-  ws.onclose = () => showError("disconnected from the explorer's server: reload the page once it runs again", true);
-  app.ws = ws;
+  app.refused = null;
+  app.connected = true;
+  app.transport = embedded ? explorerTransport : websocketTransport();
+  app.transport.open({text: onText, binary: onBinary, closed: onDisconnect});
 }
 
 function send(obj) {
   if (app.transport) app.transport.send(JSON.stringify(obj));
-  else if (app.ws && app.ws.readyState === WebSocket.OPEN) app.ws.send(JSON.stringify(obj));
+}
+
+function onDisconnect(why) {
+  app.transport = null;
+  app.connected = false;
+  busy(false);
+  let text;
+  if (app.refused) text = app.refused;
+  else if (why) text = `the explorer closed this tab (${why})`;
+  else text = "the explorer's server went away (it stopped, or the network did)";
+  // a page of its own can connect again; a page embedded elsewhere is reopened by its host
+  const run = app.saved && !embedded ? " Reconnecting sets the same run up again: the same seed and parameters, from t = 0." : "";
+  showOffline(text + "." + run);
+}
+
+function showOffline(text) {
+  $("offline-text").textContent = text;
+  $("offline").hidden = false;
+  $("reconnect").hidden = embedded;
+  $("play").textContent = "Play"; $("play").classList.remove("playing");
+}
+
+function reconnect() {
+  // a new session knows nothing of this page: start afresh, and ask for the run again
+  $("offline").hidden = true;
+  app.restoring = app.saved || null;
+  app.state = null;
+  app.series = {};
+  app.index = null;
+  connect();
 }
 
 function onText(msg) {
   switch (msg.type) {
+    case "full": app.refused = msg.message; break;
     case "schema": onSchema(msg); break;
     case "state": onState(msg); break;
     case "theory": onTheory(msg); break;
@@ -70,6 +121,16 @@ function onBinary(buf) {
 // ---- the schema and the controls ---------------------------------------------------------
 function onSchema(msg) {
   app.schema = msg.models;
+  if (app.restoring) {  // after a reconnect: the run this page showed, from its seed
+    const r = app.restoring;
+    app.restoring = null;
+    if (msg.models[r.model]) {
+      busy(true);
+      send({type: "setup", model: r.model, params: r.params});
+      if (r.speed !== undefined) send({type: "speed", value: r.speed});
+      if ($("unhappy").checked) send({type: "view", unhappy: true});
+    }
+  }
   applyColours(Object.values(msg.models)[0].colours);
   $("version").textContent = msg.version;
   const nav = $("models");
@@ -276,6 +337,8 @@ function onState(msg) {
     hideError();
   }
   app.state = msg;
+  // what a reconnect sets up again (a new server knows nothing of this page)
+  app.saved = {model: msg.model, params: {...msg.params, seed: msg.seed}, speed: msg.speed};
   $("p-seed").value = msg.seed;
   const s = app.schema[msg.model];
   const idx = s.speeds.indexOf(msg.speed);
@@ -574,6 +637,7 @@ function wire() {
   $("unhappy").onchange = () => { send({type: "view", unhappy: $("unhappy").checked}); buildLegend(); };
   $("logt").onchange = drawPlots;
   $("error-close").onclick = () => { $("error").hidden = true; };
+  $("reconnect").onclick = reconnect;
   for (const b of document.querySelectorAll("[data-export]")) {
     b.onclick = () => send({type: "export", format: b.dataset.export});
   }
@@ -621,11 +685,4 @@ function fallbackCopy(text, done) {
 }
 
 wire();
-// The transport: a websocket to the explorer's server, unless the code embedding this page (the
-// notebook widget: the kernel is the server) passes its own as `explorerTransport`, an object
-// with open({text, binary, closed}) (text gets each parsed JSON message, binary each
-// ArrayBuffer, closed a reason) and send(text).
-if (typeof explorerTransport === "object") {
-  app.transport = explorerTransport;
-  explorerTransport.open({text: onText, binary: onBinary, closed: (why) => showError(why, true)});
-} else connect();
+connect();
