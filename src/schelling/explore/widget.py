@@ -85,6 +85,8 @@ function render({ model, el }) {
     addEventListener: (t, f, o) => root.addEventListener(t, f, o),
     execCommand: (...a) => globalThis.document.execCommand(...a),
     get body() { return root.querySelector(".explorer-body"); },
+    // the page's :root: custom properties set on the host are inherited by the shadow tree
+    get documentElement() { return host; },
   };
   const addListener = (t, f, o) => { listeners.push([t, f, o]); real.addEventListener(t, f, o); };
   const win = new Proxy(real, {
