@@ -98,7 +98,7 @@ def plot_colour_pixels(page, plot: str, rgb: tuple[int, int, int]) -> int:
 
 def test_play_advances_the_frame_counter_and_the_plots(page, artifacts):
     assert page.title() == "schelling explore"
-    assert page.locator("#models button").count() == 3
+    assert page.locator("#models button").count() == 4  # lattice, Model A, Model B, Model B on a map
     set_up(page, L=60, rho=0.25, seed=7)
     assert "--L 60 --rho 0.25 --rule twin --T 3" in page.inner_text("#command")
     frames0 = int(page.inner_text("#frames"))

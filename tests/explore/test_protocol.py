@@ -26,7 +26,7 @@ def test_greeting_sends_the_schema_and_a_first_frame(client):
     with client.websocket_connect("/ws") as ws:
         tab = Tab(ws)
         schema = tab.text("schema")
-        assert set(schema["models"]) == {"lattice", "wellmixed", "ring"}
+        assert set(schema["models"]) == {"lattice", "wellmixed", "ring", "patches"}
         lattice = schema["models"]["lattice"]
         names = {p["name"] for p in lattice["params"]}
         assert {"rule", "T", "T_share", "wanted_share", "rho", "L", "boundary",

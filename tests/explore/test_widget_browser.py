@@ -146,7 +146,7 @@ def test_the_widget_plays_in_jupyterlab_and_follows_python(lab, artifacts):
             page.wait_for_function(f"{HOST} && {HOST}.explorer.framesDrawn > 0 && "
                                    f"{HOST}.explorer.lastFrame.width === 100", timeout=40000)
             explorer = page.locator(".schelling-explorer")
-            assert explorer.locator("#models button").count() == 3
+            assert explorer.locator("#models button").count() == 4
             command = explorer.locator("#command").inner_text()
             assert "--L 100 --rho 0.2 --rule twin --T 3" in command
             before = _city(page)

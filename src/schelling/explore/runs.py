@@ -608,6 +608,16 @@ RUNS: dict[str, type[Run]] = {"lattice": LatticeLiveRun, "wellmixed": WellMixedR
                               "ring": RingRun}
 
 
+def _register_patches() -> None:
+    # Model B on a 2D graph, drawn as a map (its module imports this one's Run)
+    from .patches_run import register
+
+    register(RUNS, SCHEMAS)
+
+
+_register_patches()
+
+
 def make_run(model: str, raw_params: Any) -> Run:
     """Validate the controls of ``model`` and build its run (a SchellingError if they are
     wrong)."""

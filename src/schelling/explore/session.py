@@ -25,7 +25,7 @@ from . import protocol
 from .export import export
 from .fair import Scheduler, in_process
 from .film import FILM_BYTES, FILM_FRAMES, Film, FilmBudget
-from .runs import RingRun, Run, make_run
+from .runs import Run, make_run
 from .schema import MODELS, SCHEMAS, schema_json
 
 #: the pace of the ticks when a speed is set
@@ -35,7 +35,7 @@ YIELD = 2e-4
 #: observations cost at most this share of the time
 OBSERVE_SHARE = 0.1
 #: the models whose set-up computes the whole run in one engine call: built in a process
-OFF_LOOP = frozenset({"ring"})
+OFF_LOOP = frozenset({"ring", "patches"})
 __all__ = ["FILM_BYTES", "FILM_FRAMES", "Film", "Session"]
 
 
@@ -234,7 +234,7 @@ class Session:
             raise SchellingError("an export is being prepared already; wait for it")
         self._observe(force=True)
         series = {k: list(v) for k, v in self.series.items()}
-        if isinstance(run, RingRun):
+        if hasattr(run, "film_states"):  # a run computed whole at set-up (Model B)
             states = run.film_states()
             film = states[::max(1, math.ceil(len(states) / FILM_FRAMES))]
         else:

@@ -144,7 +144,8 @@ def page_css() -> str:
 
 def build_esm() -> str:
     """The widget's ES module, from the page's own files (read now, not copied)."""
-    page = "\n".join((STATIC / name).read_text(encoding="utf-8") for name in ("plot.js", "app.js"))
+    page = "\n".join((STATIC / name).read_text(encoding="utf-8")
+                     for name in ("plot.js", "map.js", "app.js"))
     return (_HOST_JS.replace("/*CSS*/", json.dumps(page_css()))
             .replace("/*MARKUP*/", json.dumps(page_markup()))
             .replace("/*PAGE*/", page))

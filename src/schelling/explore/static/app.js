@@ -377,6 +377,7 @@ function onTheory(msg) {
 }
 
 function onFrame(head, payload) {
+  if (head.kind === "map" && head.geometry) mapGeometry = head.geometry;
   if (app.state && head.run !== app.state.run) {  // a frame of the previous run, sent before it ended
     send({type: "ack", frame: head.frame});
     return;
@@ -415,6 +416,10 @@ function drawPending() {
   const h = f.head;
   if (h.kind === "image") drawImage(h);
   else if (h.kind === "ring") drawRing(h, f.payload);
+  else if (h.kind === "map") {
+    app.image = null; app.index = null;
+    drawMap(h, f.payload, $("city"), $("canvas-box"));
+  }
   app.lastFrame = h;
   app.tNow = h.t;
   schedulePlots();
@@ -456,7 +461,7 @@ function formatTime(t) {
 
 function rateText(st) {
   const num = (v) => (v >= 1e4 ? v.toExponential(2) : v.toFixed(v < 10 ? 2 : 0));
-  if (app.model === "ring") return num(st.t_per_s) + " t/s";
+  if (app.model === "ring" || app.model === "patches") return num(st.t_per_s) + " t/s";
   const unit = app.model === "wellmixed" ? "steps/s"
     : (app.state && app.state.params.rule === "classic" ? "sweeps/s" : "attempts/s");
   return num(st.steps_per_s) + " " + unit;
