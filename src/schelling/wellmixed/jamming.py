@@ -24,7 +24,7 @@ from ..errors import SchellingError
 from ..progress import bar
 from ..results import provenance
 from ..validation import check_meanfield, check_rho
-from .meanfield import Method, Trajectory, integrate
+from .meanfield import Method, Trajectory, integrate, resolve_method
 from .model import WellMixed
 from .settling import SettlingCriterion
 
@@ -38,9 +38,14 @@ Strategy = Literal["guided", "bisection"]
 STRATEGIES = ("guided", "bisection")
 
 
+#: The integrator of a jamming-point search (and of :func:`outcome`) unless told otherwise
+#: (:data:`~.meanfield.METHODS`).
+SEARCH_METHOD: Method = "adaptive"
+
+
 @dataclass(frozen=True)
 class IntegratorChoice:
-    method: Method = "adaptive"
+    method: Method = SEARCH_METHOD
     dt: float = 0.01
     rtol: float = 1e-10
     atol: float = 1e-30
@@ -49,8 +54,8 @@ class IntegratorChoice:
 
     def run(self, model: WellMixed, rho: float, **kwargs) -> Trajectory:
         check_meanfield(model.K, dt=self.dt)
-        return integrate(model, rho, method=self.method, dt=self.dt, rtol=self.rtol,
-                         atol=self.atol, t_limit=self.t_limit, record=False,
+        return integrate(model, rho, method=resolve_method(model, self.method), dt=self.dt,
+                         rtol=self.rtol, atol=self.atol, t_limit=self.t_limit, record=False,
                          settling=self.settling, **kwargs)
 
     def decide(self, model: WellMixed, rho: float) -> Trajectory:
@@ -58,7 +63,7 @@ class IntegratorChoice:
         return self.run(model, rho, stop_when_segregated=True)
 
 
-def outcome(model: WellMixed, rho: float, *, method: Method = "adaptive", dt: float = 0.01,
+def outcome(model: WellMixed, rho: float, *, method: Method = SEARCH_METHOD, dt: float = 0.01,
             rtol: float = 1e-10, atol: float = 1e-30,
             t_limit: float = BISECTION_T_LIMIT, settling: SettlingCriterion | None = None
             ) -> Trajectory:
@@ -338,7 +343,7 @@ def jamming_point(
     model: WellMixed,
     *,
     tol: float = 1e-9,
-    method: Method = "adaptive",
+    method: Method = SEARCH_METHOD,
     dt: float = 0.01,
     rtol: float = 1e-10,
     atol: float = 1e-30,
@@ -379,6 +384,7 @@ def jamming_point(
     if strategy not in STRATEGIES:
         raise SchellingError(f"strategy must be one of {', '.join(STRATEGIES)}; "
                              f"got {strategy!r}")
+    method = resolve_method(model, method)
     choice = IntegratorChoice(method, dt, rtol, atol, t_limit, settling)
     count = 0
     described = {"rule": model.rule.describe(), "phi": model.phi, "strategy": strategy}

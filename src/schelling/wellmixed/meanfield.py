@@ -44,12 +44,18 @@ from ..progress import bar
 from ..results import provenance, save
 from ..validation import check_rho
 from . import _meanfield_kernels as kern
+from . import _stiff_kernels as stiff_kern
 from .model import WellMixed
 from .observables import interface_density, patch_interface_weights
 from .settling import DEFAULT as DEFAULT_SETTLING
 from .settling import SettlingCriterion
 
-Method = Literal["adaptive", "euler"]
+Method = Literal["adaptive", "stiff", "euler"]
+#: The integrators of eq. (2), by name: Dormand-Prince 5(4) ("adaptive"), the Rosenbrock method
+#: RODAS4 with the analytic Jacobian ("stiff", :mod:`._stiff_kernels`), forward Euler ("euler").
+METHODS: tuple[str, ...] = ("adaptive", "stiff", "euler")
+#: The integrators with an error control (rtol, atol).
+ADAPTIVE_METHODS: tuple[str, ...] = ("adaptive", "stiff")
 Outcome = Literal["jammed", "segregated", "mixed", "undecided"]
 
 #: Settling criteria (documented in :func:`integrate`). Their values, and the evidence for them,
@@ -674,10 +680,20 @@ def _default_record_times(t_max: float, t_first: float = 1e-2, per_decade: int =
     return np.concatenate([[0.0], np.geomspace(t_first, t_max, n)])
 
 
+def resolve_method(model: WellMixed, method: str) -> str:
+    """The integrator that runs ``method`` for ``model``: ``"stiff"`` needs a rule that
+    factorises (its Jacobian is then banded plus rank 4); for one that does not (logit moves
+    comparing destination and origin) Dormand-Prince (``"adaptive"``) integrates instead, to
+    the same rtol and atol. Every other method is itself."""
+    if method == "stiff" and operators(model).dense:
+        return "adaptive"
+    return method
+
+
 def _check_integrator(method: str, dt: float, rtol: float, atol: float, t_max: float | None
                       ) -> None:
-    if method not in ("adaptive", "euler"):
-        raise SchellingError(f"method must be 'adaptive' or 'euler'; got {method!r}")
+    if method not in METHODS:
+        raise SchellingError(f"method must be one of {', '.join(METHODS)}; got {method!r}")
     if t_max is not None and not (t_max > 0 and math.isfinite(t_max)):
         raise SchellingError(f"t_max must be a positive number; got {t_max}")
     if method == "euler":
@@ -711,8 +727,21 @@ def _use_mirror(model: WellMixed, F0: np.ndarray, symmetric: bool | None) -> boo
     return bool(symmetric)
 
 
-#: Steps of the integrator between two settling checks.
-_CHECK_EVERY = 2000
+#: Steps of the integrator between two settling checks, per method: Dormand-Prince's steps
+#: are limited by stability (h ~ 3 at K = 9), RODAS4's by accuracy alone (h up to ~1e4 in
+#: the bottleneck near rho_c), so it is checked more often to keep a comparable time between
+#: checks (a check costs about one step).
+_CHECK_EVERY = {"adaptive": 2000, "stiff": 50, "euler": 2000}
+
+
+@lru_cache(maxsize=64)
+def _rank_rows(model: WellMixed) -> np.ndarray:
+    """The scalars (m_A, m_B, W_A, W_B) whose rank-1 terms of the Jacobian the stiff
+    integrator keeps: m_A (m_B) is conserved, and left out, when every A (B) agent may
+    leave (:func:`._stiff_kernels.rodas4_advance`)."""
+    op = operators(model)
+    keep = [j for j, conserved in enumerate((*op.trivial_origin, False, False)) if not conserved]
+    return np.array(keep, dtype=np.int64)
 
 
 @dataclass
@@ -734,6 +763,10 @@ class _Integrator:
     @classmethod
     def start(cls, model: WellMixed, F0: np.ndarray, symmetric: bool, method: str, dt: float,
               rtol: float, atol: float) -> _Integrator:
+        if method == "stiff" and operators(model).dense:
+            raise SchellingError("method 'stiff' needs a rule that factorises (its Jacobian "
+                                 "is then banded plus rank 4); use method 'adaptive' for "
+                                 f"{model.rule.describe()}")
         system = _system(model, symmetric)
         n = len(system.rep_state)
         y = np.zeros(n + 1)
@@ -755,9 +788,15 @@ class _Integrator:
     def advance(self, target: float) -> None:
         """At most :data:`_CHECK_EVERY` steps towards ``target``."""
         args = self.system.kernel_args
-        if self.method == "adaptive":
-            self.t, self.h, taken, _, status = kern.dp5_advance(
-                self.y, self.t, target, self.h, self.rtol, self.atol, _CHECK_EVERY, *args)
+        every = _CHECK_EVERY[self.method]
+        if self.method in ADAPTIVE_METHODS:
+            if self.method == "stiff":
+                self.t, self.h, taken, _, status = stiff_kern.rodas4_advance(
+                    self.y, self.t, target, self.h, self.rtol, self.atol, every,
+                    _rank_rows(self.model), *self.system.args)
+            else:
+                self.t, self.h, taken, _, status = kern.dp5_advance(
+                    self.y, self.t, target, self.h, self.rtol, self.atol, every, *args)
             self.steps += taken
             if status < 0:
                 raise SchellingError(
@@ -765,7 +804,7 @@ class _Integrator:
                     f"rtol={self.rtol} cannot be met; loosen rtol"
                 )
             return
-        todo = min(_CHECK_EVERY, round(target / self.dt) - self.steps)
+        todo = min(every, round(target / self.dt) - self.steps)
         self.steps += kern.euler_advance(self.y, self.t, todo, self.dt, *args)
         self.t = self.steps * self.dt  # no drift: Euler times are exact multiples of dt
         if np.any(self.y[:self.n] < 0):  # the kernel stopped at the first negative F
@@ -898,8 +937,8 @@ def _trajectory(model: WellMixed, rho: float, F0: np.ndarray, run: _Integrator, 
         growth_rate=lam if near_jam else math.nan,
         conservation_error=float(np.max(np.abs(conserved - conserved0))), steps=run.steps,
         dt=run.dt if method == "euler" else None,
-        rtol=run.rtol if method == "adaptive" else None,
-        atol=run.atol if method == "adaptive" else None,
+        rtol=run.rtol if method in ADAPTIVE_METHODS else None,
+        atol=run.atol if method in ADAPTIVE_METHODS else None,
     )
 
 

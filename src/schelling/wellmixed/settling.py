@@ -150,15 +150,16 @@ class Decision:
 
 def decisions(model, rho: float, criteria: Sequence[SettlingCriterion], *,
               early: bool = False, t_limit: float = 2e7, rtol: float = 1e-10,
-              atol: float = 1e-30) -> list[Decision]:
+              atol: float = 1e-30, method: str = "adaptive") -> list[Decision]:
     """The outcome of eq. (2) from the well-mixed start under each criterion, from one
     integration.
 
     The trajectory of eq. (2) does not depend on the criterion, only where the run stops, so
     one integration, checked by every criterion at the same checks, gives for each exactly the
     outcome and ``t_settle`` of ``integrate(model, rho, settling=c, record=False,
-    t_limit=t_limit, stop_when_segregated=early)`` (the adaptive integrator; ``jamming.outcome``
-    for ``early=False``, a step of the bisection of ``jamming.jamming_point`` for ``early=True``).
+    t_limit=t_limit, stop_when_segregated=early, method=method)`` (an integrator with error
+    control, ``"adaptive"`` or ``"stiff"``; ``jamming.outcome`` for ``early=False``, a step of
+    the bisection of ``jamming.jamming_point`` for ``early=True``).
     The run goes on until every criterion has decided, or ``t_limit``.
     """
     from . import meanfield as mf  # meanfield imports this module
@@ -168,9 +169,12 @@ def decisions(model, rho: float, criteria: Sequence[SettlingCriterion], *,
         raise SchellingError("criteria must be a non-empty list of SettlingCriterion")
     if not (t_limit > 0 and math.isfinite(t_limit)):
         raise SchellingError(f"t_limit must be a positive number; got {t_limit}")
-    mf._check_integrator("adaptive", 0.01, rtol, atol, t_limit)
+    if method not in mf.ADAPTIVE_METHODS:
+        raise SchellingError(f"method must be one of {', '.join(mf.ADAPTIVE_METHODS)}; "
+                             f"got {method!r}")
+    mf._check_integrator(method, 0.01, rtol, atol, t_limit)
     F0 = mf.initial_state(model, rho, "well-mixed")
-    run = mf._Integrator.start(model, F0, mf._use_mirror(model, F0, None), "adaptive", 0.01,
+    run = mf._Integrator.start(model, F0, mf._use_mirror(model, F0, None), method, 0.01,
                                rtol, atol)
     checks = [mf._Settling(early=early, criterion=c) for c in crits]
     found: list[Decision | None] = [None] * len(crits)
