@@ -1,17 +1,20 @@
-"""Speed of the mean-field jamming point rho_c (issue 15, "Speed, second round").
+"""Speed of the mean-field jamming point rho_c.
 
 Targets (2 cores): rho_c(K=9, T=3) to 1e-9 in at most 2 s (the whole call of
 ``jamming_point``, numba compiled already); rho_c(K=30, T=10) to 1e-9 in at most 60 s.
 
-The guided search (default) and plain bisection (``strategy="bisection"``, the algorithm
-before) run side by side in one process, on the same cases: wall time (best of ``--repeat``),
-integrations, integrator steps (a measure of the work that does not depend on the load),
-and the two brackets, which must overlap (both hold rho_c) with midpoints within tol.
+Three columns run side by side in one process, on the same cases: the guided search with
+Dormand-Prince (``method="adaptive"``, "before"), the guided search with the stiff RODAS4
+integrator (``method="stiff"``, "after"), and plain bisection with Dormand-Prince
+(``strategy="bisection"``, the algorithm before the guided search; ``--no-bisection`` skips
+it). For each: wall time (best of ``--repeat``), integrations, integrator steps,
+right-hand-side evaluations and LU factorisations (measures of the work that do not depend
+on the load), and the brackets, which must overlap (all hold rho_c).
 
-    python benchmarks/bench_rho_c.py [--full] [--repeat 3]
+    python benchmarks/bench_rho_c.py [--full] [--repeat 3] [--no-bisection]
 
 Prints a table and writes benchmarks/results/rho_c.json. ``--full`` adds K = 30, T = 10
-to 1e-9 (several minutes for the bisection).
+to 1e-9 (several minutes per column).
 """
 
 from __future__ import annotations
@@ -29,18 +32,28 @@ import schelling as sg
 from schelling import rules
 from schelling.wellmixed import jamming
 
+#: Right-hand-side evaluations and LU factorisations per step of each integrator
+#: (Dormand-Prince: 6 new stages and the first-same-as-last one; RODAS4: 6 stages, 1 LU).
+WORK_PER_STEP = {"adaptive": (7, 0), "stiff": (6, 1), "euler": (1, 0)}
+
 
 class StepCounter:
-    """Counts the integrations and integrator steps of the runs a call makes."""
+    """Counts the integrator steps, right-hand-side evaluations and LU factorisations of the
+    runs a call makes."""
 
     def __init__(self) -> None:
         self.steps = 0
+        self.nfev = 0
+        self.nlu = 0
         self._integrate = jamming.integrate
 
     def __enter__(self) -> StepCounter:
         def counted(*args, **kwargs):
             tr = self._integrate(*args, **kwargs)
             self.steps += tr.steps
+            f, lu = WORK_PER_STEP[tr.method]
+            self.nfev += f * tr.steps
+            self.nlu += lu * tr.steps
             return tr
 
         jamming.integrate = counted
@@ -50,21 +63,22 @@ class StepCounter:
         jamming.integrate = self._integrate
 
 
-def run(model, tol: float, strategy: str, eigen: bool, repeat: int) -> dict:
-    best, jp, steps = float("inf"), None, 0
+def run(model, tol: float, strategy: str, eigen: bool, repeat: int, method: str) -> dict:
+    best, jp, steps = float("inf"), None, (0, 0, 0)
     for _ in range(repeat):
         with StepCounter() as counter:
             t0 = time.perf_counter()
             jp = jamming.jamming_point(model, tol=tol, eigen=eigen, strategy=strategy,
-                                       progress=False)
+                                       method=method, progress=False)
             best = min(best, time.perf_counter() - t0)
-        steps = counter.steps
-    return {"wall_s": best, "integrations": jp.integrations, "steps": steps,
-            "rho_c": jp.rho_c, "bracket": list(jp.bracket),
+        steps = (counter.steps, counter.nfev, counter.nlu)
+    return {"method": jp.method, "strategy": strategy, "wall_s": best,
+            "integrations": jp.integrations, "steps": steps[0], "nfev": steps[1],
+            "nlu": steps[2], "rho_c": jp.rho_c, "bracket": list(jp.bracket),
             "eigenvalue_estimate": jp.eigenvalue_estimate}
 
 
-def first_call_seconds() -> dict:
+def first_call_seconds(method: str) -> dict:
     """rho_c(9, 3) to 1e-9 in a fresh process: the first call (numba's cache loaded, the
     model's tables built) and the second."""
     code = ("import time, schelling as sg\n"
@@ -72,21 +86,30 @@ def first_call_seconds() -> dict:
             "out = []\n"
             "for _ in range(2):\n"
             "    t0 = time.perf_counter()\n"
-            "    jamming_point(sg.WellMixed(9, 3), tol=1e-9, progress=False)\n"
+            f"    jamming_point(sg.WellMixed(9, 3), tol=1e-9, progress=False, method={method!r})\n"
             "    out.append(time.perf_counter() - t0)\n"
             "print(out[0], out[1])\n")
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True)
     first, second = map(float, res.stdout.split())
-    return {"first_call_s": first, "second_call_s": second}
+    return {"method": method, "first_call_s": first, "second_call_s": second}
+
+
+def _line(name: str, col: str, r: dict) -> str:
+    return (f"{name:<42} {col:<18} {r['wall_s']:8.2f} s {r['integrations']:3d} runs "
+            f"{r['steps'] / 1e6:7.3f} M steps {r['nfev'] / 1e6:7.3f} M f-evals "
+            f"{r['nlu'] / 1e3:7.1f} k LU  bracket [{r['bracket'][0]:.12f}, "
+            f"{r['bracket'][1]:.12f}]")
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--full", action="store_true")
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--no-bisection", action="store_true")
     args = ap.parse_args()
-    sg.WellMixed(9, 3).mean_field(0.1, t_max=1.0)  # warm the numba cache
+    for method in ("adaptive", "stiff"):  # warm the numba cache
+        sg.WellMixed(9, 3).mean_field(0.1, t_max=1.0, method=method)
     cases = [
         ("K=9 T=3 tol 1e-9 (+ eigenvalue estimate)", sg.WellMixed(9, 3), 1e-9, True, 2.0),
         ("K=9 T=3 tol 1e-9", sg.WellMixed(9, 3), 1e-9, False, None),
@@ -99,28 +122,30 @@ def main() -> None:
     ]
     if args.full:
         cases.append(("K=30 T=10 tol 1e-9", sg.WellMixed(30, 10), 1e-9, False, 60.0))
+    columns = [("before", "adaptive", "guided"), ("after", "stiff", "guided")]
+    if not args.no_bisection:
+        columns.append(("bisection", "adaptive", "bisection"))
     rows = []
     for name, model, tol, eigen, target in cases:
         repeat = args.repeat if model.K < 30 else 1
-        after = run(model, tol, "guided", eigen, repeat)
-        before = run(model, tol, "bisection", eigen, repeat)
-        lo = max(after["bracket"][0], before["bracket"][0])
-        hi = min(after["bracket"][1], before["bracket"][1])
-        rows.append({"case": name, "tol": tol, "target_s": target, "before": before,
-                     "after": after, "speedup": before["wall_s"] / after["wall_s"],
-                     "step_ratio": before["steps"] / after["steps"],
-                     "brackets_overlap": lo < hi,
-                     "rho_c_difference": abs(after["rho_c"] - before["rho_c"])})
-        r = rows[-1]
-        print(f"{name:<42} before {before['wall_s']:7.2f} s {before['integrations']:3d} runs "
-              f"{before['steps'] / 1e6:6.2f} M steps | after {after['wall_s']:7.2f} s "
-              f"{after['integrations']:3d} runs {after['steps'] / 1e6:6.2f} M steps | "
-              f"x{r['speedup']:.2f} (steps x{r['step_ratio']:.2f}) "
-              f"|d rho_c| {r['rho_c_difference']:.1e} overlap {r['brackets_overlap']}",
-              flush=True)
-    first = first_call_seconds()
-    print(f"K=9 T=3 tol 1e-9 (guided, + eigenvalue estimate) in a fresh process: first call "
-          f"{first['first_call_s']:.2f} s, second {first['second_call_s']:.2f} s")
+        row = {"case": name, "tol": tol, "target_s": target}
+        for key, method, strategy in columns:
+            row[key] = run(model, tol, strategy, eigen, repeat, method)
+            print(_line(name, f"{method}/{strategy}", row[key]), flush=True)
+        brackets = [row[key]["bracket"] for key, *_ in columns]
+        lo, hi = max(b[0] for b in brackets), min(b[1] for b in brackets)
+        row.update(speedup=row["before"]["wall_s"] / row["after"]["wall_s"],
+                   step_ratio=row["before"]["steps"] / row["after"]["steps"],
+                   brackets_overlap=lo < hi,
+                   rho_c_difference=abs(row["after"]["rho_c"] - row["before"]["rho_c"]))
+        rows.append(row)
+        print(f"{'':<42} stiff / adaptive: x{row['speedup']:.2f} in wall time, steps "
+              f"x{row['step_ratio']:.2f}; |d rho_c| {row['rho_c_difference']:.1e}, brackets "
+              f"overlap: {row['brackets_overlap']}", flush=True)
+    fresh = [first_call_seconds(m) for m in ("adaptive", "stiff")]
+    for f in fresh:
+        print(f"K=9 T=3 tol 1e-9 ({f['method']}, guided, + eigenvalue estimate) in a fresh "
+              f"process: first call {f['first_call_s']:.2f} s, second {f['second_call_s']:.2f} s")
     load = os.getloadavg()
     print(f"load average during the run: {load[0]:.2f} (1 min), {os.cpu_count()} cores")
     out = Path(__file__).parent / "results" / "rho_c.json"
@@ -128,7 +153,7 @@ def main() -> None:
     out.write_text(json.dumps({"machine": platform.platform(), "processor": platform.processor(),
                                "cores": os.cpu_count(), "load_average": load,
                                "schelling_version": sg.__version__, "rows": rows,
-                               "fresh_process": first}, indent=2))
+                               "fresh_process": fresh}, indent=2))
     print(f"wrote {out}")
 
 

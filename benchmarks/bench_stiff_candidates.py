@@ -14,9 +14,10 @@ the package's tolerances (every component to relative accuracy rtol; atol 1e-30)
   if installed.
 
 For each: wall time, steps, right-hand-side evaluations, LU factorisations, and the largest
-relative error over all components against a Dormand-Prince reference at rtol 1e-13
-(atol 1e-40). Speed as ratios in one run; the step and evaluation counts do not depend on
-the machine's load.
+relative error over the components above 1e-18 (below atol/rtol nothing is integrated to
+relative accuracy), and that of the mobility W = W_A + W_B (what decides the outcome),
+against a Dormand-Prince reference at rtol 1e-13 (atol 1e-40). Speed as ratios in one run;
+the step and evaluation counts do not depend on the machine's load.
 
     python benchmarks/bench_stiff_candidates.py
 
@@ -45,6 +46,9 @@ CASES = [
 ]
 RTOLS = (1e-10, 1e-9)
 ATOL = 1e-30
+#: Components below atol/rtol are not integrated to relative accuracy by any candidate: the
+#: errors are compared on the components above this.
+FLOOR = 1e-18
 
 
 class Problem:
@@ -133,26 +137,32 @@ def main() -> None:
         p = Problem(K, T, rho, t0)
         ref, *_ = p.package("adaptive", 1e-13, L, atol=1e-40)
 
-        def err(y):
-            return float(np.max(np.abs(y - ref) / np.abs(ref)))
+        big = np.abs(ref) >= FLOOR
+        scal = p.args[0]
+
+        def err(y, ref=ref, big=big, scal=scal):
+            """(largest relative error of the components above FLOOR, of W = W_A + W_B)."""
+            W, W_ref = scal[2:] @ y[:-1], scal[2:] @ ref[:-1]
+            return (float(np.max(np.abs(y[big] - ref[big]) / np.abs(ref[big]))),
+                    float(np.max(np.abs(W - W_ref) / W_ref)))
 
         for rtol in RTOLS:
             out = []
             for method, name in (("adaptive", "dp5"), ("stiff", "rodas4")):
                 y, wall, steps, nfev, nlu = p.package(method, rtol, L)
                 out.append({"candidate": name, "wall_s": wall, "steps": steps, "nfev": nfev,
-                            "nlu": nlu, "max_rel_error": err(y)})
+                            "nlu": nlu, "max_rel_error": err(y)[0], "W_rel_error": err(y)[1]})
             if K <= 9:
                 for method in ("BDF", "Radau"):
                     y, wall, steps, nfev, nlu, status = scipy_run(p, method, rtol, L)
                     out.append({"candidate": f"scipy-{method}", "wall_s": wall, "steps": None,
-                                "nfev": nfev, "nlu": nlu, "max_rel_error": err(y),
-                                "status": status})
+                                "nfev": nfev, "nlu": nlu, "max_rel_error": err(y)[0],
+                                "W_rel_error": err(y)[1], "status": status})
             try:
                 y, wall, stats, _ = cvode_run(p, rtol, L)
                 out.append({"candidate": "cvode-BDF", "wall_s": wall, "steps": None,
                             "nfev": stats.get("nfev"), "nlu": stats.get("njev"),
-                            "max_rel_error": err(y)})
+                            "max_rel_error": err(y)[0], "W_rel_error": err(y)[1]})
             except ImportError:
                 print("cvode-BDF: scikit-sundae is not installed (pip install scikit-sundae)")
             for r in out:
@@ -160,7 +170,8 @@ def main() -> None:
                 print(f"{label:<10} rtol {rtol:.0e} {r['candidate']:<12} {r['wall_s']:8.3f} s "
                       f"steps {r['steps'] or '-':>7} nfev {r['nfev'] or '-':>8} "
                       f"LU {r['nlu'] if r['nlu'] is not None else '-':>7} "
-                      f"max rel error {r['max_rel_error']:.1e}", flush=True)
+                      f"max rel error {r['max_rel_error']:.1e} (W {r['W_rel_error']:.1e})",
+                      flush=True)
             rows += out
     load = os.getloadavg()
     print(f"load average during the run: {load[0]:.2f} (1 min), {os.cpu_count()} cores")

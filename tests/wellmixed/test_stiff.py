@@ -1,0 +1,181 @@
+"""The stiff integrator of eq. (2), RODAS4 (``method="stiff"``): its linear algebra, its order,
+its agreement with Dormand-Prince, and the jamming points it certifies (brackets that overlap
+those of Dormand-Prince, for several K, the edge T = (K-1)/2, T_A != T_B, phi != 1/2, push)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from schelling import WellMixed, rules
+from schelling.errors import SchellingError
+from schelling.figures.phase import stored_points
+from schelling.wellmixed import _stiff_kernels as sk
+from schelling.wellmixed import meanfield as mf
+from schelling.wellmixed._meanfield_kernels import rhs
+from schelling.wellmixed.jamming import jamming_point
+
+STORED = {(p["K"], p["T"]): p["bracket"] for p in stored_points()}
+
+
+def _system_at(model: WellMixed, rho: float, t: float, symmetric: bool):
+    """The kernel arguments of eq. (2) and the state y (F and the quadrature) at time t."""
+    F0 = mf.well_mixed_state(model, rho)
+    run = mf._Integrator.start(model, F0, symmetric, "adaptive", 0.01, 1e-12, 1e-30)
+    while run.t < t:
+        run.advance(t)
+    return run, run.system.args, run.y.copy()
+
+
+def _dense_jacobian(args, y: np.ndarray) -> np.ndarray:
+    """d(dy/dt)/dy by central differences of the compiled right-hand side (F and quadrature)."""
+    m = len(y)
+    J = np.zeros((m, m))
+    fp, fm = np.empty(m), np.empty(m)
+    for j in range(m):
+        e = np.zeros(m)
+        e[j] = 1e-7
+        rhs(y + e, *args, fp)
+        rhs(y - e, *args, fm)
+        J[:, j] = (fp - fm) / 2e-7
+    J[:, -1] = 0.0  # nothing depends on the quadrature
+    return J
+
+
+def _stage_solve(args, y, h, rows, r) -> np.ndarray:
+    """Solve (1/(h gamma) I - J) x = r with the kernels (rank-1 terms of J for ``rows``)."""
+    m = len(y) - 1
+    bl, bu = sk.band_width(m, args[2], args[3])
+    ab, U = np.empty((m, bl + bu + 1)), np.empty((m, 4))
+    Z, Minv, Mw = np.empty((4, m)).T, np.empty((4, 4)), np.empty((4, 4))
+    inv_hg = sk._factor(y, h, *args[:6], rows, bl, bu, ab, U, Z, Minv, Mw)
+    x = np.empty(m + 1)
+    sk._solve(ab, bl, bu, Z, Minv, args[0], rows, args[6], inv_hg, r, x, np.empty(8))
+    return x
+
+
+ALL = np.arange(4)
+NONE = np.zeros(0, dtype=np.int64)
+H = 7.0
+
+
+@pytest.mark.parametrize("make, symmetric", [
+    (lambda: WellMixed(9, 3), True),
+    (lambda: WellMixed(9, rule=rules.threshold(3, T_B=4)), False),
+    (lambda: WellMixed(9, rule=rules.from_options(T=3, push=True)), True),
+])
+def test_the_band_and_woodbury_solve_is_the_dense_solve(make, symmetric):
+    """The stage equations solved by band LU + Woodbury (rank 4) equal a dense solve with the
+    full Jacobian. Wrong variant: the band part alone (no rank-4 correction)."""
+    model = make()
+    _, args, y = _system_at(model, 0.08, 20.0, symmetric)
+    G = np.eye(len(y)) / (H * sk._GAMMA) - _dense_jacobian(args, y)
+    r = np.linspace(-1.0, 1.0, len(y))
+    assert np.allclose(G @ _stage_solve(args, y, H, ALL, r), r, rtol=0, atol=1e-7)
+    assert not np.allclose(G @ _stage_solve(args, y, H, NONE, r), r, rtol=0, atol=1e-3)
+
+
+def test_conserved_scalars_may_be_left_out():
+    """For the paper's rule every agent may leave, so m_A, m_B are conserved sums and the
+    package keeps rank 2 (W_A, W_B): exact on a right-hand side that keeps the conserved
+    sums (every stage of RODAS4 does), not on one that does not (the condition matters)."""
+    model = WellMixed(9, rule=rules.threshold(3, T_B=4))  # no mirror reduction: F itself
+    _, args, y = _system_at(model, 0.08, 20.0, False)
+    rows = mf._rank_rows(model)
+    assert rows.tolist() == [2, 3]
+    assert mf._rank_rows(WellMixed(9, rule=rules.from_options(T=3, push=True))).tolist() == \
+        [0, 1, 2, 3]
+    G = np.eye(len(y)) / (H * sk._GAMMA) - _dense_jacobian(args, y)
+    Q = mf.operators(model).conserved_basis
+    raw = np.linspace(-1.0, 1.0, len(y))
+    keeps = raw.copy()
+    keeps[:-1] = Q @ (Q.T @ raw[:-1])
+    assert np.allclose(G @ _stage_solve(args, y, H, rows, keeps), keeps, rtol=0, atol=1e-7)
+    assert not np.allclose(G @ _stage_solve(args, y, H, rows, raw), raw, rtol=0, atol=1e-4)
+
+
+def _one_step(args, y, h, rows):
+    out = y.copy()
+    t, _, steps, _, _ = sk.rodas4_advance(out, 0.0, h, h, 1e6, 1e6, 1, rows, *args)
+    assert (steps, t) == (1, h)
+    return out
+
+
+def test_rodas4_has_local_order_five():
+    """One step of size h has error ~ h^5 (order 4): halving h divides it by about 32.
+    Wrong variant: the Jacobian without its rank-2 part (a plausible slip: the band part
+    alone), with which a Rosenbrock method loses its order (ratio well below 20)."""
+    model = WellMixed(9, 3)
+    run, args, y = _system_at(model, 0.1, 5.0, True)
+    rows = mf._rank_rows(model)
+
+    def error(h, rows):
+        ref = mf._Integrator(model, run.system, "adaptive", 0.01, 1e-14, 1e-40, y.copy(), 0.0,
+                             1e-3)
+        while ref.t < h:
+            ref.advance(h)
+        return np.max(np.abs(_one_step(args, y, h, rows) - ref.y))
+
+    right = [error(h, rows) / error(h / 2, rows) for h in (0.4, 0.2)]
+    assert all(20 < r < 50 for r in right), right
+    wrong = [error(h, NONE) / error(h / 2, NONE) for h in (0.4, 0.2)]
+    assert all(r < 12 for r in wrong), wrong
+
+
+def test_stiff_agrees_with_dormand_prince():
+    """From the well-mixed start to t = 300, every component within 1e-8 (relative) of
+    Dormand-Prince, for the paper's rule and an asymmetric one (no A/B-mirror reduction)."""
+    for model in (WellMixed(9, 3), WellMixed(9, rule=rules.threshold(3, T_B=4))):
+        a = mf.integrate(model, 0.1, t_max=300.0, method="adaptive", record=False)
+        s = mf.integrate(model, 0.1, t_max=300.0, method="stiff", record=False)
+        big = a.F_end > 1e-20
+        assert np.max(np.abs(s.F_end[big] / a.F_end[big] - 1)) < 1e-8
+        assert s.conservation_error < 1e-13
+        assert s.steps < a.steps * 10 and s.method == "stiff" and s.rtol == 1e-10
+
+
+def test_stiff_needs_a_rule_that_factorises():
+    logit = WellMixed(9, rule=rules.from_options(T=3, temperature=0.5, compare="origin"))
+    with pytest.raises(SchellingError, match="factorises"):
+        mf.integrate(logit, 0.1, t_max=1.0, method="stiff")
+    assert mf.resolve_method(logit, "stiff") == "adaptive"
+    assert mf.resolve_method(WellMixed(9, 3), "stiff") == "stiff"
+    with pytest.raises(SchellingError, match="method must be one of"):
+        mf.integrate(WellMixed(9, 3), 0.1, t_max=1.0, method="rodas")
+
+
+# (model, stored (K, T) whose 1e-6 bracket seeds the search, tol)
+OVERLAP = [
+    pytest.param(lambda: WellMixed(3, 1), (3, 1), 1e-9, id="K3-T1-edge"),
+    pytest.param(lambda: WellMixed(9, 3), (9, 3), 1e-9, id="K9-T3"),
+    pytest.param(lambda: WellMixed(9, 4), (9, 4), 1e-8, id="K9-T4-edge"),
+    pytest.param(lambda: WellMixed(9, rule=rules.threshold(3, T_B=4)), None, 1e-8,
+                 id="K9-TA3-TB4"),
+    pytest.param(lambda: WellMixed(9, 3, phi=0.4), None, 1e-8, id="K9-T3-phi0.4"),
+    pytest.param(lambda: WellMixed(9, rule=rules.from_options(T=3, push=True)), (9, 3), 1e-8,
+                 id="K9-push-T3"),
+    pytest.param(lambda: WellMixed(15, 7), (15, 7), 1e-8, id="K15-T7-edge",
+                 marks=pytest.mark.slow),
+    pytest.param(lambda: WellMixed(30, 14), (30, 14), 1e-7, id="K30-T14-edge",
+                 marks=pytest.mark.slow),
+]
+
+
+def _seed_bracket(key) -> tuple[float, float] | None:
+    if key is None:
+        return None
+    lo, hi = STORED[key]
+    return lo - 1e-6, hi + 1e-6
+
+
+@pytest.mark.parametrize("make, key, tol", OVERLAP)
+def test_stiff_and_dormand_prince_brackets_overlap(make, key, tol):
+    """rho_c certified by the outcomes of each integrator: the two brackets (jammed below,
+    segregated above, each of width <= tol) overlap, so the values agree within tol."""
+    model = make()
+    found = {m: jamming_point(model, tol=tol, method=m, eigen=False, progress=False,
+                              bracket=_seed_bracket(key)) for m in ("adaptive", "stiff")}
+    (a_lo, a_hi), (s_lo, s_hi) = found["adaptive"].bracket, found["stiff"].bracket
+    assert a_hi - a_lo <= tol and s_hi - s_lo <= tol
+    assert max(a_lo, s_lo) < min(a_hi, s_hi)
+    assert found["stiff"].method == "stiff"
