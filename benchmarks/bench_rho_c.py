@@ -3,15 +3,16 @@
 Targets (2 cores): rho_c(K=9, T=3) to 1e-9 in at most 2 s (the whole call of
 ``jamming_point``, numba compiled already); rho_c(K=30, T=10) to 1e-9 in at most 60 s.
 
-Three columns run side by side in one process, on the same cases: the guided search with
-Dormand-Prince (``method="adaptive"``, "before"), the guided search with the stiff RODAS4
-integrator (``method="stiff"``, "after"), and plain bisection with Dormand-Prince
+Columns side by side in one process, on the same cases: the guided search with
+Dormand-Prince (``method="adaptive"``, "before"), with CVODE's BDF (``method="stiff"``,
+"after"), with the Rosenbrock method RODAS4 (``method="rodas4"``; not at K = 30, where it
+takes many minutes; ``--no-rodas4`` skips it), and plain bisection with Dormand-Prince
 (``strategy="bisection"``, the algorithm before the guided search; ``--no-bisection`` skips
 it). For each: wall time (best of ``--repeat``), integrations, integrator steps,
 right-hand-side evaluations and LU factorisations (measures of the work that do not depend
 on the load), and the brackets, which must overlap (all hold rho_c).
 
-    python benchmarks/bench_rho_c.py [--full] [--repeat 3] [--no-bisection]
+    python benchmarks/bench_rho_c.py [--full] [--repeat 3] [--no-bisection] [--no-rodas4]
 
 Prints a table and writes benchmarks/results/rho_c.json. ``--full`` adds K = 30, T = 10
 to 1e-9 (several minutes per column).
@@ -31,10 +32,12 @@ from pathlib import Path
 import schelling as sg
 from schelling import rules
 from schelling.wellmixed import jamming
+from schelling.wellmixed._stiff_cvode import CvodeRun
 
 #: Right-hand-side evaluations and LU factorisations per step of each integrator
 #: (Dormand-Prince: 6 new stages and the first-same-as-last one; RODAS4: 6 stages, 1 LU).
-WORK_PER_STEP = {"adaptive": (7, 0), "stiff": (6, 1), "euler": (1, 0)}
+#: (CVODE's BDF: its counts are read from the run, not from a fixed ratio.)
+WORK_PER_STEP = {"adaptive": (7, 0), "rodas4": (6, 1), "euler": (1, 0)}
 
 
 class StepCounter:
@@ -46,21 +49,35 @@ class StepCounter:
         self.nfev = 0
         self.nlu = 0
         self._integrate = jamming.integrate
+        self._cvode_init = CvodeRun.__init__
+        self._cvode_runs: list[CvodeRun] = []
 
     def __enter__(self) -> StepCounter:
         def counted(*args, **kwargs):
             tr = self._integrate(*args, **kwargs)
             self.steps += tr.steps
-            f, lu = WORK_PER_STEP[tr.method]
-            self.nfev += f * tr.steps
-            self.nlu += lu * tr.steps
+            if tr.method != "stiff":
+                f, lu = WORK_PER_STEP[tr.method]
+                self.nfev += f * tr.steps
+                self.nlu += lu * tr.steps
             return tr
+
+        def registered(run, *args, **kwargs):
+            self._cvode_init(run, *args, **kwargs)
+            self._cvode_runs.append(run)
+
+        CvodeRun.__init__ = registered
 
         jamming.integrate = counted
         return self
 
     def __exit__(self, *exc) -> None:
         jamming.integrate = self._integrate
+        CvodeRun.__init__ = self._cvode_init
+        # CVODE's work as counted by the run: evaluations of eq. (2) and of its Jacobian (each
+        # Jacobian is followed by an LU; CVODE also refactors when its step changes)
+        self.nfev += sum(r.nfev for r in self._cvode_runs)
+        self.nlu += sum(r.njev for r in self._cvode_runs)
 
 
 def run(model, tol: float, strategy: str, eigen: bool, repeat: int, method: str) -> dict:
@@ -98,7 +115,7 @@ def first_call_seconds(method: str) -> dict:
 def _line(name: str, col: str, r: dict) -> str:
     return (f"{name:<42} {col:<18} {r['wall_s']:8.2f} s {r['integrations']:3d} runs "
             f"{r['steps'] / 1e6:7.3f} M steps {r['nfev'] / 1e6:7.3f} M f-evals "
-            f"{r['nlu'] / 1e3:7.1f} k LU  bracket [{r['bracket'][0]:.12f}, "
+            f"{r['nlu'] / 1e3:7.1f} k LU/J  bracket [{r['bracket'][0]:.12f}, "
             f"{r['bracket'][1]:.12f}]")
 
 
@@ -107,8 +124,9 @@ def main() -> None:
     ap.add_argument("--full", action="store_true")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--no-bisection", action="store_true")
+    ap.add_argument("--no-rodas4", action="store_true")
     args = ap.parse_args()
-    for method in ("adaptive", "stiff"):  # warm the numba cache
+    for method in ("adaptive", "stiff", "rodas4"):  # warm the numba cache
         sg.WellMixed(9, 3).mean_field(0.1, t_max=1.0, method=method)
     cases = [
         ("K=9 T=3 tol 1e-9 (+ eigenvalue estimate)", sg.WellMixed(9, 3), 1e-9, True, 2.0),
@@ -123,6 +141,8 @@ def main() -> None:
     if args.full:
         cases.append(("K=30 T=10 tol 1e-9", sg.WellMixed(30, 10), 1e-9, False, 60.0))
     columns = [("before", "adaptive", "guided"), ("after", "stiff", "guided")]
+    if not args.no_rodas4:
+        columns.append(("rodas4", "rodas4", "guided"))
     if not args.no_bisection:
         columns.append(("bisection", "adaptive", "bisection"))
     rows = []
@@ -130,9 +150,11 @@ def main() -> None:
         repeat = args.repeat if model.K < 30 else 1
         row = {"case": name, "tol": tol, "target_s": target}
         for key, method, strategy in columns:
+            if method == "rodas4" and model.K >= 30:
+                continue
             row[key] = run(model, tol, strategy, eigen, repeat, method)
             print(_line(name, f"{method}/{strategy}", row[key]), flush=True)
-        brackets = [row[key]["bracket"] for key, *_ in columns]
+        brackets = [row[key]["bracket"] for key, *_ in columns if key in row]
         lo, hi = max(b[0] for b in brackets), min(b[1] for b in brackets)
         row.update(speedup=row["before"]["wall_s"] / row["after"]["wall_s"],
                    step_ratio=row["before"]["steps"] / row["after"]["steps"],

@@ -1,5 +1,6 @@
 """The settling criterion of eq. (2): injectable, and its outcomes robust to a factor 10 in each
-constant (measured in benchmarks/measure_settling.py; evidence in schelling.wellmixed.settling)."""
+constant (measured in benchmarks/measure_settling.py; evidence in schelling.wellmixed.settling),
+with either integrator that decides outcomes (Dormand-Prince and the stiff RODAS4)."""
 
 from __future__ import annotations
 
@@ -53,26 +54,29 @@ def _rho(key, offset: float, asym_bracket) -> float:
     return lo + offset if offset < 0 else hi + offset
 
 
+@pytest.mark.parametrize("method", ["adaptive", "stiff"])
 @pytest.mark.parametrize("make, key, offset, early", CASES)
-def test_a_factor_ten_in_any_constant_keeps_the_outcome(make, key, offset, early, asym_bracket):
+def test_a_factor_ten_in_any_constant_keeps_the_outcome(make, key, offset, early, method,
+                                                        asym_bracket):
     model = make()
     rho = _rho(key, offset, asym_bracket)
-    ref, *moved = decisions(model, rho, [DEFAULT, *_factor_ten()], early=early)
+    ref, *moved = decisions(model, rho, [DEFAULT, *_factor_ten()], early=early, method=method)
     assert ref.outcome == ("jammed" if offset < 0 else "segregated")
     assert [d.outcome for d in moved] == [ref.outcome] * len(moved)
 
 
-def test_decisions_are_those_of_the_integrator():
+@pytest.mark.parametrize("method", ["adaptive", "stiff"])
+def test_decisions_are_those_of_the_integrator(method):
     model = WellMixed(9, 3)
     later = DEFAULT.scaled("JAM_W_TOL", 0.01)
     for rho, expected in ((0.0795, "jammed"), (0.0797, "segregated")):
-        got = decisions(model, rho, [DEFAULT, later])
+        got = decisions(model, rho, [DEFAULT, later], method=method)
         for d, crit in zip(got, (DEFAULT, later), strict=True):
-            tr = outcome(model, rho, settling=crit)
+            tr = outcome(model, rho, settling=crit, method=method)
             assert (d.outcome, d.t_settle) == (expected, tr.t_settle)
             assert tr.outcome == expected
     # the stricter jam threshold decided the jammed run at a later check
-    jammed = decisions(model, 0.0795, [DEFAULT, later])
+    jammed = decisions(model, 0.0795, [DEFAULT, later], method=method)
     assert jammed[1].t_settle > jammed[0].t_settle
 
 
@@ -162,6 +166,7 @@ def test_scaled_moves_one_constant():
     lambda: SettlingCriterion(noise_checks=2.5), lambda: SettlingCriterion(noise_checks=0),
     lambda: mf.integrate(WellMixed(9, 3), 0.1, settling={"jam_eta": 1}),
     lambda: decisions(WellMixed(9, 3), 0.1, []),
+    lambda: decisions(WellMixed(9, 3), 0.1, [DEFAULT], method="euler"),
 ])
 def test_bad_criteria_are_refused(bad):
     with pytest.raises(SchellingError):

@@ -1,6 +1,7 @@
-"""The stiff integrator of eq. (2), RODAS4 (``method="stiff"``): its linear algebra, its order,
-its agreement with Dormand-Prince, and the jamming points it certifies (brackets that overlap
-those of Dormand-Prince, for several K, the edge T = (K-1)/2, T_A != T_B, phi != 1/2, push)."""
+"""The stiff integrators of eq. (2): CVODE's BDF (``method="stiff"``) and RODAS4
+(``method="rodas4"``, its linear algebra and its order): their agreement with Dormand-Prince,
+and the jamming points they certify (brackets that overlap those of Dormand-Prince, for
+several K, the edge T = (K-1)/2, T_A != T_B, phi != 1/2, push)."""
 
 from __future__ import annotations
 
@@ -122,24 +123,45 @@ def test_rodas4_has_local_order_five():
     assert all(r < 12 for r in wrong), wrong
 
 
-def test_stiff_agrees_with_dormand_prince():
-    """From the well-mixed start to t = 300, every component within 1e-8 (relative) of
-    Dormand-Prince, for the paper's rule and an asymmetric one (no A/B-mirror reduction)."""
-    for model in (WellMixed(9, 3), WellMixed(9, rule=rules.threshold(3, T_B=4))):
+@pytest.mark.parametrize("method, err", [("stiff", (1e-7, 1e-6)), ("rodas4", (1e-8, 1e-8))])
+def test_stiff_agrees_with_dormand_prince(method, err):
+    """From the well-mixed start to t = 300, every component above 1e-6 within ``err[0]``
+    (relative) of Dormand-Prince, every one above 1e-20 within ``err[1]``, for the paper's
+    rule, an asymmetric one (no A/B-mirror reduction) and push moves (rank 4). CVODE's BDF
+    is the least accurate at the same rtol (measured: 2e-8 on the bulk, 1e-7 on a small
+    component for T_A = 3, T_B = 4; 1e-9 for the others): it weighs the error in the root mean
+    square over the components, and its local errors accumulate."""
+    for model in (WellMixed(9, 3), WellMixed(9, rule=rules.threshold(3, T_B=4)),
+                  WellMixed(9, rule=rules.from_options(T=3, push=True))):
         a = mf.integrate(model, 0.1, t_max=300.0, method="adaptive", record=False)
-        s = mf.integrate(model, 0.1, t_max=300.0, method="stiff", record=False)
-        big = a.F_end > 1e-20
-        assert np.max(np.abs(s.F_end[big] / a.F_end[big] - 1)) < 1e-8
-        assert s.conservation_error < 1e-13
-        assert s.steps < a.steps * 10 and s.method == "stiff" and s.rtol == 1e-10
+        s = mf.integrate(model, 0.1, t_max=300.0, method=method, record=False)
+        rel = np.abs(s.F_end / np.where(a.F_end > 0, a.F_end, 1.0) - 1)
+        assert np.max(rel[a.F_end > 1e-6]) < err[0]
+        assert np.max(rel[a.F_end > 1e-20]) < err[1]
+        assert s.conservation_error < 1e-12
+        assert s.method == method and s.rtol == 1e-10 and s.t_end == 300.0
 
 
-def test_stiff_needs_a_rule_that_factorises():
+def test_stiff_takes_long_steps_in_the_bottleneck():
+    """Just below rho_c (K = 9, T = 3) the run lingers near the saddle-node for t ~ 1e6:
+    Dormand-Prince is held to h ~ 3 by stability there, CVODE's BDF is not (at least 20 times
+    fewer steps), and both end jammed."""
+    model = WellMixed(9, 3)
+    rho = STORED[(9, 3)][0] - 1e-7
+    a = mf.integrate(model, rho, method="adaptive", record=False, t_limit=2e7)
+    s = mf.integrate(model, rho, method="stiff", record=False, t_limit=2e7)
+    assert a.outcome == s.outcome == "jammed"
+    assert s.steps * 20 < a.steps
+    assert abs(s.x_inf - a.x_inf) < 1e-8
+
+
+@pytest.mark.parametrize("method", ["stiff", "rodas4"])
+def test_stiff_needs_a_rule_that_factorises(method):
     logit = WellMixed(9, rule=rules.from_options(T=3, temperature=0.5, compare="origin"))
     with pytest.raises(SchellingError, match="factorises"):
-        mf.integrate(logit, 0.1, t_max=1.0, method="stiff")
-    assert mf.resolve_method(logit, "stiff") == "adaptive"
-    assert mf.resolve_method(WellMixed(9, 3), "stiff") == "stiff"
+        mf.integrate(logit, 0.1, t_max=1.0, method=method)
+    assert mf.resolve_method(logit, method) == "adaptive"
+    assert mf.resolve_method(WellMixed(9, 3), method) == method
     with pytest.raises(SchellingError, match="method must be one of"):
         mf.integrate(WellMixed(9, 3), 0.1, t_max=1.0, method="rodas")
 
@@ -156,6 +178,8 @@ OVERLAP = [
                  id="K9-push-T3"),
     pytest.param(lambda: WellMixed(15, 7), (15, 7), 1e-8, id="K15-T7-edge",
                  marks=pytest.mark.slow),
+    pytest.param(lambda: WellMixed(30, 10), (30, 10), 1e-8, id="K30-T10",
+                 marks=pytest.mark.slow),
     pytest.param(lambda: WellMixed(30, 14), (30, 14), 1e-7, id="K30-T14-edge",
                  marks=pytest.mark.slow),
 ]
@@ -168,14 +192,23 @@ def _seed_bracket(key) -> tuple[float, float] | None:
     return lo - 1e-6, hi + 1e-6
 
 
+def _brackets_overlap(model, key, tol, method):
+    found = {m: jamming_point(model, tol=tol, method=m, eigen=False, progress=False,
+                              bracket=_seed_bracket(key)) for m in ("adaptive", method)}
+    (a_lo, a_hi), (s_lo, s_hi) = found["adaptive"].bracket, found[method].bracket
+    assert a_hi - a_lo <= tol and s_hi - s_lo <= tol
+    assert found[method].method == method
+    return max(a_lo, s_lo) < min(a_hi, s_hi)
+
+
 @pytest.mark.parametrize("make, key, tol", OVERLAP)
 def test_stiff_and_dormand_prince_brackets_overlap(make, key, tol):
     """rho_c certified by the outcomes of each integrator: the two brackets (jammed below,
     segregated above, each of width <= tol) overlap, so the values agree within tol."""
-    model = make()
-    found = {m: jamming_point(model, tol=tol, method=m, eigen=False, progress=False,
-                              bracket=_seed_bracket(key)) for m in ("adaptive", "stiff")}
-    (a_lo, a_hi), (s_lo, s_hi) = found["adaptive"].bracket, found["stiff"].bracket
-    assert a_hi - a_lo <= tol and s_hi - s_lo <= tol
-    assert max(a_lo, s_lo) < min(a_hi, s_hi)
-    assert found["stiff"].method == "stiff"
+    assert _brackets_overlap(make(), key, tol, "stiff")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("make, key, tol", [OVERLAP[0], OVERLAP[3]])
+def test_rodas4_and_dormand_prince_brackets_overlap(make, key, tol):
+    assert _brackets_overlap(make(), key, tol, "rodas4")

@@ -1,5 +1,5 @@
 """Compiled stiff integrator for the master equation of Model A (eq. 2). Private: no numba in
-the API (:mod:`.meanfield` calls it as ``method="stiff"``).
+the API (:mod:`.meanfield` calls it as ``method="rodas4"``).
 
 The method is RODAS4, the stiffly accurate, L-stable Rosenbrock method of order 4 with six
 stages and an embedded method of order 3 (E. Hairer and G. Wanner, *Solving Ordinary
@@ -316,3 +316,41 @@ def rodas4_advance(y, t, t_stop, h, rtol, atol, max_steps, rows,
             if h < 1e-14 * max(1.0, abs(t)):
                 return t, h, steps, rejected, -1
     return t, h, steps, rejected, 1
+
+
+@njit(cache=True)
+def jacobian_dense(y, scal_w, exit_w, in_ptr, in_src, in_type, in_w, wx, J):
+    """The exact Jacobian of eq. (2) with the quadrature, dense: ``J[:m, :m] = S(c) + U V^T``
+    (band part and rank-4 part, as in :func:`build`), ``J[m, :m] = wx``, ``J[:, m] = 0``."""
+    m = y.shape[0] - 1
+    c0 = 0.0
+    c1 = 0.0
+    c2 = 0.0
+    c3 = 0.0
+    for i in range(m):
+        f = y[i]
+        c0 += scal_w[0, i] * f
+        c1 += scal_w[1, i] * f
+        c2 += scal_w[2, i] * f
+        c3 += scal_w[3, i] * f
+    c = (c0, c1, c2, c3)
+    u = np.empty(4)
+    for i in range(m):
+        yi = y[i]
+        u[0] = -exit_w[0, i] * yi
+        u[1] = -exit_w[1, i] * yi
+        u[2] = -exit_w[2, i] * yi
+        u[3] = -exit_w[3, i] * yi
+        for k in range(in_ptr[i], in_ptr[i + 1]):
+            u[in_type[k]] += in_w[k] * y[in_src[k]]
+        for j in range(m):
+            J[i, j] = (u[0] * scal_w[0, j] + u[1] * scal_w[1, j] + u[2] * scal_w[2, j]
+                       + u[3] * scal_w[3, j])
+        J[i, i] -= (exit_w[0, i] * c0 + exit_w[1, i] * c1 + exit_w[2, i] * c2
+                    + exit_w[3, i] * c3)
+        for k in range(in_ptr[i], in_ptr[i + 1]):
+            J[i, in_src[k]] += c[in_type[k]] * in_w[k]
+        J[i, m] = 0.0
+    for j in range(m):
+        J[m, j] = wx[j]
+    J[m, m] = 0.0

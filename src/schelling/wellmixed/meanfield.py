@@ -50,12 +50,16 @@ from .observables import interface_density, patch_interface_weights
 from .settling import DEFAULT as DEFAULT_SETTLING
 from .settling import SettlingCriterion
 
-Method = Literal["adaptive", "stiff", "euler"]
-#: The integrators of eq. (2), by name: Dormand-Prince 5(4) ("adaptive"), the Rosenbrock method
-#: RODAS4 with the analytic Jacobian ("stiff", :mod:`._stiff_kernels`), forward Euler ("euler").
-METHODS: tuple[str, ...] = ("adaptive", "stiff", "euler")
+Method = Literal["adaptive", "stiff", "rodas4", "euler"]
+#: The integrators of eq. (2), by name: Dormand-Prince 5(4) ("adaptive"); SUNDIALS' CVODE, BDF
+#: with the analytic Jacobian ("stiff", :mod:`._stiff_cvode`); the Rosenbrock method RODAS4
+#: with the analytic Jacobian, banded LU and Woodbury ("rodas4", :mod:`._stiff_kernels`);
+#: forward Euler ("euler", the paper's scheme).
+METHODS: tuple[str, ...] = ("adaptive", "stiff", "rodas4", "euler")
 #: The integrators with an error control (rtol, atol).
-ADAPTIVE_METHODS: tuple[str, ...] = ("adaptive", "stiff")
+ADAPTIVE_METHODS: tuple[str, ...] = ("adaptive", "stiff", "rodas4")
+#: The integrators that need the Jacobian of a rule that factorises.
+JACOBIAN_METHODS: tuple[str, ...] = ("stiff", "rodas4")
 Outcome = Literal["jammed", "segregated", "mixed", "undecided"]
 
 #: Settling criteria (documented in :func:`integrate`). Their values, and the evidence for them,
@@ -681,11 +685,11 @@ def _default_record_times(t_max: float, t_first: float = 1e-2, per_decade: int =
 
 
 def resolve_method(model: WellMixed, method: str) -> str:
-    """The integrator that runs ``method`` for ``model``: ``"stiff"`` needs a rule that
-    factorises (its Jacobian is then banded plus rank 4); for one that does not (logit moves
-    comparing destination and origin) Dormand-Prince (``"adaptive"``) integrates instead, to
-    the same rtol and atol. Every other method is itself."""
-    if method == "stiff" and operators(model).dense:
+    """The integrator that runs ``method`` for ``model``: ``"stiff"`` and ``"rodas4"`` need a
+    rule that factorises (its Jacobian is then banded plus rank 4); for one that does not
+    (logit moves comparing destination and origin) Dormand-Prince (``"adaptive"``)
+    integrates instead, to the same rtol and atol. Every other method is itself."""
+    if method in JACOBIAN_METHODS and operators(model).dense:
         return "adaptive"
     return method
 
@@ -728,10 +732,10 @@ def _use_mirror(model: WellMixed, F0: np.ndarray, symmetric: bool | None) -> boo
 
 
 #: Steps of the integrator between two settling checks, per method: Dormand-Prince's steps
-#: are limited by stability (h ~ 3 at K = 9), RODAS4's by accuracy alone (h up to ~1e4 in
-#: the bottleneck near rho_c), so it is checked more often to keep a comparable time between
-#: checks (a check costs about one step).
-_CHECK_EVERY = {"adaptive": 2000, "stiff": 50, "euler": 2000}
+#: are limited by stability (h ~ 3 at K = 9), the stiff integrators' by accuracy alone (h of
+#: hundreds in the bottleneck near rho_c), so they are checked more often, for a comparable
+#: time between checks.
+_CHECK_EVERY = {"adaptive": 2000, "stiff": 50, "rodas4": 50, "euler": 2000}
 
 
 @lru_cache(maxsize=64)
@@ -759,14 +763,15 @@ class _Integrator:
     t: float = 0.0
     h: float = 1e-3
     steps: int = 0
+    cvode: object = None  # the CVODE run of method "stiff", started at the first advance
 
     @classmethod
     def start(cls, model: WellMixed, F0: np.ndarray, symmetric: bool, method: str, dt: float,
               rtol: float, atol: float) -> _Integrator:
-        if method == "stiff" and operators(model).dense:
-            raise SchellingError("method 'stiff' needs a rule that factorises (its Jacobian "
-                                 "is then banded plus rank 4); use method 'adaptive' for "
-                                 f"{model.rule.describe()}")
+        if method in JACOBIAN_METHODS and operators(model).dense:
+            raise SchellingError(f"method {method!r} needs a rule that factorises (its "
+                                 "Jacobian is then banded plus rank 4); use method 'adaptive' "
+                                 f"for {model.rule.describe()}")
         system = _system(model, symmetric)
         n = len(system.rep_state)
         y = np.zeros(n + 1)
@@ -789,8 +794,11 @@ class _Integrator:
         """At most :data:`_CHECK_EVERY` steps towards ``target``."""
         args = self.system.kernel_args
         every = _CHECK_EVERY[self.method]
+        if self.method == "stiff":
+            self._advance_cvode(target, every)
+            return
         if self.method in ADAPTIVE_METHODS:
-            if self.method == "stiff":
+            if self.method == "rodas4":
                 self.t, self.h, taken, _, status = stiff_kern.rodas4_advance(
                     self.y, self.t, target, self.h, self.rtol, self.atol, every,
                     _rank_rows(self.model), *self.system.args)
@@ -812,6 +820,19 @@ class _Integrator:
                 f"the Euler step dt={self.dt} is too large: F went negative at t={self.t:.6g}; "
                 f"use a smaller dt (dt <= 0.1 is safe for K={self.model.K})"
             )
+
+    def _advance_cvode(self, target: float, every: int) -> None:
+        from ._stiff_cvode import CvodeRun
+
+        if self.cvode is None:
+            self.cvode = CvodeRun(self.system.args, self.y, self.t, self.rtol, self.atol)
+
+        def failed(t: float, message: str) -> SchellingError:
+            return SchellingError(f"the stiff integrator (CVODE) failed at t={t:.6g}: "
+                                  f"{message}; loosen rtol or use method 'adaptive'")
+
+        self.t, taken = self.cvode.advance(self.y, target, every, failed)
+        self.steps += taken
 
     def rate_norm(self) -> float:
         """max |dF/dt| now."""

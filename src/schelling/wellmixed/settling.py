@@ -158,8 +158,8 @@ def decisions(model, rho: float, criteria: Sequence[SettlingCriterion], *,
     one integration, checked by every criterion at the same checks, gives for each exactly the
     outcome and ``t_settle`` of ``integrate(model, rho, settling=c, record=False,
     t_limit=t_limit, stop_when_segregated=early, method=method)`` (an integrator with error
-    control, ``"adaptive"`` or ``"stiff"``; ``jamming.outcome`` for ``early=False``, a step of
-    the bisection of ``jamming.jamming_point`` for ``early=True``).
+    control, ``"adaptive"``, ``"stiff"`` or ``"rodas4"``; ``jamming.outcome`` for
+    ``early=False``, a step of the bisection of ``jamming.jamming_point`` for ``early=True``).
     The run goes on until every criterion has decided, or ``t_limit``.
     """
     from . import meanfield as mf  # meanfield imports this module
