@@ -5,8 +5,8 @@ Targets (2 cores): rho_c(K=9, T=3) to 1e-9 in at most 2 s (the whole call of
 
 Columns side by side in one process, on the same cases: the guided search with
 Dormand-Prince (``method="adaptive"``, "before"), with CVODE's BDF (``method="stiff"``,
-"after"), with the Rosenbrock method RODAS4 (``method="rodas4"``; not at K = 30, where it
-takes many minutes; ``--no-rodas4`` skips it), and plain bisection with Dormand-Prince
+"after"), with the Rosenbrock method RODAS4 (``method="rodas4"``; on K = 9, T = 3 only: it
+takes minutes per case; ``--no-rodas4`` skips it), and plain bisection with Dormand-Prince
 (``strategy="bisection"``, the algorithm before the guided search; ``--no-bisection`` skips
 it). For each: wall time (best of ``--repeat``), integrations, integrator steps,
 right-hand-side evaluations and LU factorisations (measures of the work that do not depend
@@ -150,8 +150,8 @@ def main() -> None:
         repeat = args.repeat if model.K < 30 else 1
         row = {"case": name, "tol": tol, "target_s": target}
         for key, method, strategy in columns:
-            if method == "rodas4" and model.K >= 30:
-                continue
+            if method == "rodas4" and not name.startswith("K=9 T=3 tol"):
+                continue  # minutes per case: measured on K = 9, T = 3 only
             row[key] = run(model, tol, strategy, eigen, repeat, method)
             print(_line(name, f"{method}/{strategy}", row[key]), flush=True)
         brackets = [row[key]["bracket"] for key, *_ in columns if key in row]

@@ -26,7 +26,7 @@ from ._meanfield_kernels import rhs
 
 class CvodeRun:
     """One CVODE integration of eq. (2) on the kernel arguments ``args`` of
-    :func:`._meanfield_kernels.rhs`, advanced a few internal steps at a time."""
+    :func:`._meanfield_kernels.rhs`, advanced a span of time at a time."""
 
     def __init__(self, args: tuple, y0: np.ndarray, t0: float, rtol: float, atol: float
                  ) -> None:
@@ -48,18 +48,20 @@ class CvodeRun:
         self._solver.init_step(t0, np.array(y0, dtype=float))
         self.t = t0
 
-    def advance(self, y: np.ndarray, target: float, max_steps: int,
-                failed: Callable[[float, str], SchellingError]) -> tuple[float, int]:
-        """At most ``max_steps`` internal steps towards ``target`` (never past it); y is
-        overwritten with the state reached. Returns (t, steps taken)."""
-        steps = 0
-        res = None
-        while steps < max_steps and self.t < target:
-            res = self._solver.step(target, method="onestep", tstop=target)
-            steps += 1
-            if not res.success:
-                raise failed(float(np.atleast_1d(res.t)[-1]), str(res.message))
-            self.t = float(np.atleast_1d(res.t)[-1])
-        if res is not None:
-            y[:] = np.asarray(res.y).reshape(-1, y.shape[0])[-1]
-        return self.t, steps
+    def steps(self) -> int:
+        """The work done so far, in evaluations of eq. (2): scikit-sundae does not report
+        CVODE's internal steps (about one evaluation each, plus the Newton iterations)."""
+        return self.nfev
+
+    def advance(self, y: np.ndarray, target: float, span: float,
+                failed: Callable[[float, str], SchellingError]) -> float:
+        """Integrate towards ``target`` for at most ``span`` of time (CVODE's internal steps,
+        without Python in between; never past ``target``); y is overwritten with the state
+        reached (CVODE's interpolant where it stepped past). Returns the time reached."""
+        stop = min(target, self.t + span)
+        res = self._solver.step(stop, method="normal", tstop=target)
+        if not res.success:
+            raise failed(float(np.atleast_1d(res.t)[-1]), str(res.message))
+        self.t = stop if stop == target else float(np.atleast_1d(res.t)[-1])
+        y[:] = np.asarray(res.y).reshape(-1, y.shape[0])[-1]
+        return self.t

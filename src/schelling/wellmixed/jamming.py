@@ -39,8 +39,11 @@ STRATEGIES = ("guided", "bisection")
 
 
 #: The integrator of a jamming-point search (and of :func:`outcome`) unless told otherwise
-#: (:data:`~.meanfield.METHODS`).
-SEARCH_METHOD: Method = "adaptive"
+#: (:data:`~.meanfield.METHODS`): CVODE's BDF with the analytic Jacobian, whose steps in the
+#: saddle-node bottleneck near rho_c are not held to Dormand-Prince's stability limit (its
+#: brackets overlap Dormand-Prince's: tests/wellmixed/test_stiff.py; speed:
+#: benchmarks/bench_rho_c.py). For a rule that does not factorise, Dormand-Prince.
+SEARCH_METHOD: Method = "stiff"
 
 
 @dataclass(frozen=True)

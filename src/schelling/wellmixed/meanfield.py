@@ -596,7 +596,7 @@ class Trajectory:
     x_integral: float
     growth_rate: float  # lambda_PF at the end state (meaningful when jammed)
     conservation_error: float
-    steps: int
+    steps: int  # integrator steps ("stiff": evaluations of eq. (2), about one per step)
     dt: float | None = None
     rtol: float | None = None
     atol: float | None = None
@@ -735,7 +735,12 @@ def _use_mirror(model: WellMixed, F0: np.ndarray, symmetric: bool | None) -> boo
 #: are limited by stability (h ~ 3 at K = 9), the stiff integrators' by accuracy alone (h of
 #: hundreds in the bottleneck near rho_c), so they are checked more often, for a comparable
 #: time between checks.
-_CHECK_EVERY = {"adaptive": 2000, "stiff": 50, "rodas4": 50, "euler": 2000}
+_CHECK_EVERY = {"adaptive": 2000, "rodas4": 50, "euler": 2000}
+#: CVODE ("stiff") runs without returning to Python between checks, for a span of time:
+#: max(_CVODE_SPAN_MIN, _CVODE_SPAN t), so about 50 checks per e-fold of t (Dormand-Prince's
+#: 2000 steps are ~6000 of time in the bottleneck near rho_c, where t ~ 1e6: 0.6%).
+_CVODE_SPAN = 0.02
+_CVODE_SPAN_MIN = 1.0
 
 
 @lru_cache(maxsize=64)
@@ -762,7 +767,7 @@ class _Integrator:
     y: np.ndarray
     t: float = 0.0
     h: float = 1e-3
-    steps: int = 0
+    steps: int = 0  # for "stiff", evaluations of eq. (2) (CVODE's steps are not reported)
     cvode: object = None  # the CVODE run of method "stiff", started at the first advance
 
     @classmethod
@@ -791,12 +796,12 @@ class _Integrator:
         return target <= self.t
 
     def advance(self, target: float) -> None:
-        """At most :data:`_CHECK_EVERY` steps towards ``target``."""
+        """At most :data:`_CHECK_EVERY` steps towards ``target`` (CVODE: a span of time)."""
         args = self.system.kernel_args
-        every = _CHECK_EVERY[self.method]
         if self.method == "stiff":
-            self._advance_cvode(target, every)
+            self._advance_cvode(target)
             return
+        every = _CHECK_EVERY[self.method]
         if self.method in ADAPTIVE_METHODS:
             if self.method == "rodas4":
                 self.t, self.h, taken, _, status = stiff_kern.rodas4_advance(
@@ -821,7 +826,7 @@ class _Integrator:
                 f"use a smaller dt (dt <= 0.1 is safe for K={self.model.K})"
             )
 
-    def _advance_cvode(self, target: float, every: int) -> None:
+    def _advance_cvode(self, target: float) -> None:
         from ._stiff_cvode import CvodeRun
 
         if self.cvode is None:
@@ -831,8 +836,9 @@ class _Integrator:
             return SchellingError(f"the stiff integrator (CVODE) failed at t={t:.6g}: "
                                   f"{message}; loosen rtol or use method 'adaptive'")
 
-        self.t, taken = self.cvode.advance(self.y, target, every, failed)
-        self.steps += taken
+        self.t = self.cvode.advance(self.y, target, max(_CVODE_SPAN_MIN, _CVODE_SPAN * self.t),
+                                    failed)
+        self.steps = self.cvode.steps()
 
     def rate_norm(self) -> float:
         """max |dF/dt| now."""
