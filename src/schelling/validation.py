@@ -125,6 +125,10 @@ def check_wellmixed(K: int) -> None:
 
 #: Largest forward-Euler step (eq. 2's rates are of order one: beyond it Euler is unstable).
 MAX_EULER_STEP = 1.0
+#: The integrators of Model A's mean field (eq. 2), by name (described in
+#: :data:`schelling.wellmixed.meanfield.METHODS`); here so that the CLI can list them without
+#: importing the models.
+MEANFIELD_METHODS = ("adaptive", "stiff", "rodas4", "euler")
 
 
 def check_meanfield(K: int, t_max: float | None = None, dt: float | None = None) -> None:

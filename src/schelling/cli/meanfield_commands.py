@@ -9,7 +9,7 @@ import numpy as np
 
 from .. import rules
 from ..errors import SchellingError
-from ..validation import check_at_most, check_meanfield
+from ..validation import MEANFIELD_METHODS, check_at_most, check_meanfield
 from ._common import Parsers, positive_float, positive_int, workers_arg
 from ._rules import add_rule_arguments, is_paper_model, phi_from_args, rule_from_args
 
@@ -46,9 +46,10 @@ def _rule_payload(model) -> dict:
 
 
 def _add_integrator(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--method", choices=["adaptive", "euler"], default="adaptive",
-                   help="adaptive Dormand-Prince (default, converged) or forward Euler "
-                        "(the paper's scheme)")
+    p.add_argument("--method", choices=MEANFIELD_METHODS, default=None,
+                   help="adaptive: Dormand-Prince (default of meanfield); stiff: CVODE's BDF "
+                        "(default of jamming); rodas4: Rosenbrock; euler: forward Euler (the "
+                        "paper's scheme)")
     p.add_argument("--dt", type=positive_float, default=0.01,
                    help="Euler step (default 0.01)")
 
@@ -59,8 +60,8 @@ def _meanfield(args: argparse.Namespace):
 
     model = _model(args)
     check_meanfield(model.K, args.t_max, args.dt)
-    tr = integrate(model, args.rho, t_max=args.t_max, method=args.method, dt=args.dt,
-                   initial=args.initial, progress=None)
+    tr = integrate(model, args.rho, t_max=args.t_max, method=args.method or "adaptive",
+                   dt=args.dt, initial=args.initial, progress=None)
     if args.out:
         tr.save(args.out)
     slowest = None
@@ -90,11 +91,11 @@ def _meanfield(args: argparse.Namespace):
 
 
 def _jamming(args: argparse.Namespace):
-    from ..wellmixed.jamming import jamming_point
+    from ..wellmixed.jamming import SEARCH_METHOD, jamming_point
 
     model = _model(args)
     _check_tol(args.tol)
-    jp = jamming_point(model, tol=args.tol, method=args.method, dt=args.dt,
+    jp = jamming_point(model, tol=args.tol, method=args.method or SEARCH_METHOD, dt=args.dt,
                        eigen=not args.no_eigen)
     payload = jp.to_dict()
     if not jp.has_transition:
@@ -137,7 +138,8 @@ def _relaxation(args: argparse.Namespace):
     _check_tol(args.tol)
     model = _model(args)
     deltas = np.geomspace(args.delta_min, args.delta_max, args.points)
-    fit = relaxation_times(model, deltas, method=args.method, dt=args.dt, tol=args.tol)
+    fit = relaxation_times(model, deltas, method=args.method or "adaptive", dt=args.dt,
+                           tol=args.tol)
     limit = _limit(fit, args.tol)
     payload = {"K": model.K, "T": model.T, **_rule_payload(model), "rho_c": fit.rho_c,
                "method": fit.method,
@@ -166,10 +168,11 @@ def _phase_diagram(args: argparse.Namespace):
                                  ("compare", args.compare), ("strict", args.strict))
                if v not in (None, False)}
     phi = phi_from_args(args)
-    pdg = phase_diagram(args.K_max, tol=args.tol, method=args.method, dt=args.dt,
+    method = args.method or "adaptive"
+    pdg = phase_diagram(args.K_max, tol=args.tol, method=method, dt=args.dt,
                         workers=args.workers, store=args.store, K_min=args.K_min,
                         rule_options=options, phi=phi)
-    payload = {"K_max": args.K_max, "tol": args.tol, "method": args.method,
+    payload = {"K_max": args.K_max, "tol": args.tol, "method": method,
                "rule_options": options, "phi": phi, "store": args.store, "points": pdg.points}
     variant = ", ".join([*(f"{k}={v}" for k, v in options.items()),
                          *([f"phi={phi:g}"] if phi != rules.DEFAULT_PHI else [])])

@@ -42,7 +42,7 @@ from .. import rules as _rules
 from ..errors import SchellingError
 from ..progress import bar
 from ..results import provenance, save
-from ..validation import check_rho
+from ..validation import MEANFIELD_METHODS, check_rho
 from . import _meanfield_kernels as kern
 from . import _stiff_kernels as stiff_kern
 from .model import WellMixed
@@ -55,7 +55,7 @@ Method = Literal["adaptive", "stiff", "rodas4", "euler"]
 #: with the analytic Jacobian ("stiff", :mod:`._stiff_cvode`); the Rosenbrock method RODAS4
 #: with the analytic Jacobian, banded LU and Woodbury ("rodas4", :mod:`._stiff_kernels`);
 #: forward Euler ("euler", the paper's scheme).
-METHODS: tuple[str, ...] = ("adaptive", "stiff", "rodas4", "euler")
+METHODS: tuple[str, ...] = MEANFIELD_METHODS
 #: The integrators with an error control (rtol, atol).
 ADAPTIVE_METHODS: tuple[str, ...] = ("adaptive", "stiff", "rodas4")
 #: The integrators that need the Jacobian of a rule that factorises.
