@@ -138,8 +138,8 @@ def main() -> None:
         ("K=9 push T=3 tol 1e-8", sg.WellMixed(9, rule=rules.from_options(T=3, push=True)),
          1e-8, False, None),
     ]
-    if args.full:
-        cases.append(("K=30 T=10 tol 1e-9", sg.WellMixed(30, 10), 1e-9, False, 60.0))
+    if args.full:  # second: the longest, and a target
+        cases.insert(1, ("K=30 T=10 tol 1e-9", sg.WellMixed(30, 10), 1e-9, False, 60.0))
     columns = [("before", "adaptive", "guided"), ("after", "stiff", "guided")]
     if not args.no_rodas4:
         columns.append(("rodas4", "rodas4", "guided"))
@@ -161,6 +161,7 @@ def main() -> None:
                    brackets_overlap=lo < hi,
                    rho_c_difference=abs(row["after"]["rho_c"] - row["before"]["rho_c"]))
         rows.append(row)
+        _write(rows, None)  # after every row: a long run interrupted keeps what it measured
         print(f"{'':<42} stiff / adaptive: x{row['speedup']:.2f} in wall time, steps "
               f"x{row['step_ratio']:.2f}; |d rho_c| {row['rho_c_difference']:.1e}, brackets "
               f"overlap: {row['brackets_overlap']}", flush=True)
@@ -168,15 +169,19 @@ def main() -> None:
     for f in fresh:
         print(f"K=9 T=3 tol 1e-9 ({f['method']}, guided, + eigenvalue estimate) in a fresh "
               f"process: first call {f['first_call_s']:.2f} s, second {f['second_call_s']:.2f} s")
-    load = os.getloadavg()
-    print(f"load average during the run: {load[0]:.2f} (1 min), {os.cpu_count()} cores")
+    print(f"load average during the run: {os.getloadavg()[0]:.2f} (1 min), {os.cpu_count()} "
+          f"cores")
+    print(f"wrote {_write(rows, fresh)}")
+
+
+def _write(rows: list[dict], fresh: list[dict] | None) -> Path:
     out = Path(__file__).parent / "results" / "rho_c.json"
     out.parent.mkdir(exist_ok=True)
     out.write_text(json.dumps({"machine": platform.platform(), "processor": platform.processor(),
-                               "cores": os.cpu_count(), "load_average": load,
+                               "cores": os.cpu_count(), "load_average": os.getloadavg(),
                                "schelling_version": sg.__version__, "rows": rows,
                                "fresh_process": fresh}, indent=2))
-    print(f"wrote {out}")
+    return out
 
 
 if __name__ == "__main__":

@@ -79,6 +79,16 @@ NOISE_CHECKS = 20
 # phi = 0.4 just above rho_c (plateau-decided at t = 2.7e6 before) settles by
 # max |dF/dt| < 1e-13 at t = 4.9e6 under all twelve. The symmetric runs' plateau decisions
 # are unchanged (K = 3, T = 1, rho = 0.374 still at t = 1.83e5).
+#
+# The stiff integrator (CVODE's BDF, ``method="stiff"``, the jamming-point search's default)
+# is checked at other times (every 2% of t rather than every 2000 steps, about 50 checks per
+# e-fold of t; in the bottleneck near rho_c that is ~1e4 of time between checks where
+# Dormand-Prince's are ~6e3), so its evidence was taken again: the factor-10 test of
+# tests/wellmixed/test_settling.py (each constant x10 and /10, on the twelve runs there: K, T =
+# 3,1 9,3 9,4 near and far from rho_c, T_A,T_B = 3,4 near and far, full and early-stopping
+# runs) keeps every outcome with either integrator, and the decisions of :func:`decisions` are
+# those of the integrator for both. The plateau test sees fewer, sparser checks with CVODE,
+# but also needs no halving since half the run's age, which does not depend on the cadence.
 
 
 @dataclass(frozen=True)
