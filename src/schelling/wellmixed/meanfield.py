@@ -689,7 +689,7 @@ def resolve_method(model: WellMixed, method: str) -> str:
     rule that factorises (its Jacobian is then banded plus rank 4); for one that does not
     (logit moves comparing destination and origin) Dormand-Prince (``"adaptive"``)
     integrates instead, to the same rtol and atol. Every other method is itself."""
-    if method in JACOBIAN_METHODS and operators(model).dense:
+    if method in JACOBIAN_METHODS and not model.tables.factorises:
         return "adaptive"
     return method
 
