@@ -144,14 +144,15 @@ def test_stiff_agrees_with_dormand_prince(method, err):
 
 def test_stiff_takes_long_steps_in_the_bottleneck():
     """Just below rho_c (K = 9, T = 3) the run lingers near the saddle-node for t ~ 1e6:
-    Dormand-Prince is held to h ~ 3 by stability there, CVODE's BDF is not (at least 20 times
-    fewer steps), and both end jammed."""
+    Dormand-Prince is held to h ~ 3 by stability there, CVODE's BDF is not: at least 20 times
+    fewer evaluations of eq. (2) (Dormand-Prince: 6 per step; CVODE's ``steps`` counts them,
+    measured 4865 against 94000 x 6), and both end jammed."""
     model = WellMixed(9, 3)
     rho = STORED[(9, 3)][0] - 1e-7
     a = mf.integrate(model, rho, method="adaptive", record=False, t_limit=2e7)
     s = mf.integrate(model, rho, method="stiff", record=False, t_limit=2e7)
     assert a.outcome == s.outcome == "jammed"
-    assert s.steps * 20 < a.steps
+    assert s.steps * 20 < a.steps * 6
     assert abs(s.x_inf - a.x_inf) < 1e-8
 
 
