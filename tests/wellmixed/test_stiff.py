@@ -219,3 +219,24 @@ def test_stiff_and_dormand_prince_brackets_overlap(make, key, tol):
 @pytest.mark.parametrize("make, key, tol", [OVERLAP[0], OVERLAP[3]])
 def test_rodas4_and_dormand_prince_brackets_overlap(make, key, tol):
     assert _brackets_overlap(make(), key, tol, "rodas4")
+
+
+def test_the_stored_diagram_at_1e9_agrees_with_the_one_at_1e6():
+    """The phase diagram at tol 1e-9 computed with the stiff integrator (a resumable store,
+    src/schelling/data/phase-diagram-K30-tol1e-9.jsonl) and the stored one at 1e-6 (Dormand-
+    Prince): the same (K, T) have a transition, their brackets overlap, and the 1e-9 points
+    record their tolerance, integrator and version."""
+    import json
+    from importlib import resources
+
+    text = resources.files("schelling").joinpath("data", "phase-diagram-K30-tol1e-9.jsonl")
+    fine = [json.loads(line) for line in text.read_text().splitlines() if line.strip()]
+    coarse = {(p["K"], p["T"]): p for p in stored_points()}
+    assert len(fine) >= 40
+    for p in fine:
+        q = coarse[(p["K"], p["T"])]
+        assert (p["tol"], p["method"], p["strategy"]) == (1e-9, "stiff", "guided")
+        assert p["schelling_version"] and p["has_transition"] == q["has_transition"]
+        if p["has_transition"]:
+            (lo, hi), (qlo, qhi) = p["bracket"], q["bracket"]
+            assert hi - lo <= 1e-9 and max(lo, qlo) < min(hi, qhi)
