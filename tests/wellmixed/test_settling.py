@@ -117,8 +117,8 @@ def test_small_mobility_alone_does_not_make_a_jam(monkeypatch):
 
 
 class _CountedPlateau(mf._Settling):
-    """Wrong variant (the criterion before issue 10): a plateau is NOISE_CHECKS checks without
-    halving max |dF/dt|, however young the run."""
+    """Wrong variant (the criterion without the age condition): a plateau is NOISE_CHECKS
+    checks without halving max |dF/dt|, however young the run."""
 
     def plateau(self, t: float) -> bool:
         return self.stalled >= self.criterion.noise_checks

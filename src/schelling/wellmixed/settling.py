@@ -60,7 +60,7 @@ SETTLE_RATE_TOL = 1e-13
 #: 1e-13). Same outcomes for NOISE_RATE_TOL in [1e-12, 1e-4]; at 1e-13 the K = 3 run is never
 #: decided (its floor is 1.1e-12).
 NOISE_RATE_TOL = 1e-10
-#: checks without halving max |dF/dt| that make a plateau (and, since issue 10, no halving
+#: checks without halving max |dF/dt| that make a plateau (and no halving
 #: since half the run's age: see :class:`SettlingCriterion`). Same outcomes for NOISE_CHECKS in
 #: [1, 200]; at 2000 the K = 3, T = 1 plateau is followed for longer than measured. An integer:
 #: x10 = 200 and /10 = 2 are both meaningful (scaled() rounds, at least 1).
