@@ -24,7 +24,10 @@ ENGINES: tuple[str, ...] = ("auto", "rejection-free", "pairs", "micro")
 #: x near 0.45, segregated ones near 0 (Fig. 2).
 JAM_THRESHOLD = 0.25
 #: The integrators of eq. (2): adaptive Dormand-Prince, or forward Euler (the paper's scheme).
-METHODS: tuple[str, ...] = ("adaptive", "euler")
+#: The integrators of eq. (2): Dormand-Prince (converged, the mean field's default), CVODE's
+#: BDF with the analytic Jacobian (the jamming-point searches' default), RODAS4 (a
+#: Rosenbrock method) and forward Euler (the paper's scheme); schelling.wellmixed.meanfield.
+METHODS: tuple[str, ...] = ("adaptive", "stiff", "rodas4", "euler")
 #: The mean field's initial states.
 INITIALS: tuple[str, ...] = ("well-mixed", "segregated")
 #: The widest bisection bracket for rho_c one may ask for (the scan that brackets it steps by
@@ -53,8 +56,9 @@ PARAMS = Parameters(
               open_minimum=True, help="a replicate unjams when x falls below this",
               note="x lies in [0, 1]"),
     Parameter("method", str, METHODS[0], choices=METHODS,
-              help="adaptive Dormand-Prince (default, converged) or forward Euler (the "
-                   "paper's scheme)"),
+              help="adaptive: Dormand-Prince (the mean field's default); stiff: CVODE's BDF "
+                   "(the jamming point's default); rodas4: Rosenbrock; euler: forward Euler "
+                   "(the paper's scheme)"),
     Parameter("dt", float, 0.01, minimum=0.0, open_minimum=True, help="Euler step"),
     Parameter("initial", str, INITIALS[0], choices=INITIALS,
               help="the initial state of eq. (2)"),
