@@ -41,12 +41,13 @@ def provenance(data: dict[str, Any]) -> str:
 
 def summary_table(root: str | Path = ".") -> str:
     """The report's rows: figure, quantity, the paper's number, ours, the tolerance, the
-    verdict (a "no" in bold), with the run they come from."""
+    verdict (a "no" in bold, with the report's note on it), with the run they come from."""
     data = load(root)
     lines = ["| Fig. | quantity | paper | here | tolerance | verdict |",
              "|---|---|---|---|---|---|"]
     for r in data["rows"]:
-        verdict = f"**{r['verdict']}**" if r.get("agrees") is False else r["verdict"]
+        verdict = (f"**{r['verdict']}**: {r['note']}" if r.get("agrees") is False and r.get("note")
+                   else f"**{r['verdict']}**" if r.get("agrees") is False else r["verdict"])
         lines.append("| " + " | ".join(_cell(c) for c in (
             r["figure"], r["quantity"], r["paper"], r["ours"], r["tolerance"], verdict)) + " |")
     lines += ["", f"From {provenance(data)}: {data['agreed']} rows agree with the paper, "
