@@ -25,13 +25,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import time
 from pathlib import Path
 
 import numpy as np
 
+import _machine
 import schelling
 from schelling.seeds import replicate_rng
 from schelling.wellmixed import WellMixed
@@ -121,14 +120,14 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="shorter runs")
     args = parser.parse_args()
+    _machine.start()
     scale = 0.1 if args.quick else 1.0
     for engine in ENGINES:  # warm up (compile)
         S.simulate(MODEL, N=50, rho=0.5, t_max=50.0, seed=1, engine=engine, progress=False)
 
     results: dict = {"schelling_version": schelling.__version__,
-                     "machine": platform.processor() or platform.machine(),
-                     "python": platform.python_version(), "K": MODEL.K, "T": MODEL.T,
-                     "repeats": REPEATS, "load_average_at_start": os.getloadavg()}
+                     "K": MODEL.K, "T": MODEL.T,
+                     "repeats": REPEATS, "seeds": len(SEEDS)}
 
     cm = cost_model(t_max=200.0 * scale)
     results["cost_model"] = cm
@@ -162,13 +161,13 @@ def main() -> None:
                   f"{r['auto_pairs_time_fraction']:11.2f} "
                   f"{r['rejection-free_moves'] / 1e3:7.0f}/{r['auto_moves'] / 1e3:<6.0f}")
     results["side_by_side"] = rows
-    results["load_average_at_end"] = os.getloadavg()
+    results["machine"] = _machine.describe()
 
     out = Path(__file__).parent / "results" / "bench_engine_auto.json"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(results, indent=2))
-    print(f"\nload average {results['load_average_at_start']} -> "
-          f"{results['load_average_at_end']}; written to {out}")
+    print(f"\nload average {results['machine']['load_average_at_start']} -> "
+          f"{results['machine']['load_average_at_end']}; written to {out}")
 
 
 if __name__ == "__main__":

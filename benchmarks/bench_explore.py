@@ -27,7 +27,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import signal
 import statistics
 import subprocess
@@ -37,6 +36,7 @@ from pathlib import Path
 
 from websockets.sync.client import connect
 
+import _machine
 from schelling.explore import browser
 from schelling.lattice import Lattice
 from schelling.lattice.stepper import LatticeStepper
@@ -147,6 +147,7 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3,
                     help="viewed / unwatched pairs per L, alternated (default 3)")
     args = ap.parse_args()
+    _machine.start()
     seconds, repeats = (2.0, 1) if args.quick else (args.seconds, args.repeats)
     if not browser.available():
         raise SystemExit(f"needs Playwright and Chromium at {browser.CHROMIUM}")
@@ -176,8 +177,7 @@ def main() -> None:
           "cores")
     out = Path(__file__).parent / "results" / "bench_explore.json"
     out.parent.mkdir(exist_ok=True)
-    out.write_text(json.dumps({"machine": platform.platform(), "processor": platform.processor(),
-                               "cores": os.cpu_count(), "load_average": load,
+    out.write_text(json.dumps({"machine": _machine.describe(), "load_average": load,
                                "seconds": seconds, "rho": RHO, "rows": rows}, indent=2))
     print(f"written to {out}")
 

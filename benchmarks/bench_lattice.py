@@ -29,12 +29,13 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import resource
 import subprocess
 import sys
 import time
 from pathlib import Path
+
+import _machine
 
 HERE = Path(__file__).resolve().parent
 SRC = HERE.parent / "src"
@@ -129,6 +130,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=None,
                         help="runs of the whole command per version (default 3; quick 1)")
     args = parser.parse_args()
+    _machine.start()
     versions = {"this": SRC}
     if args.baseline is not None:
         if not (args.baseline / "schelling" / "lattice").is_dir():
@@ -138,10 +140,7 @@ def main() -> None:
     repeats = args.repeats or (1 if args.quick else 3)
     classic_repeats = 5 if args.quick else 20
 
-    out: dict = {"machine": {"python": platform.python_version(),
-                             "processor": platform.processor(),
-                             "platform": platform.platform(), "cpus": os.cpu_count()},
-                 "versions": {k: str(v) for k, v in versions.items()}}
+    out: dict = {"versions": {k: str(v) for k, v in versions.items()}}
     # 1. the whole command (a first run per version fills numba's cache; not counted)
     for src in versions.values():
         whole_command(src)
@@ -177,6 +176,7 @@ def main() -> None:
                                      classic_repeats, 1)
         classic.append(row)
     out["classic_abmfc"] = classic
+    out["machine"] = _machine.describe()
     _print(out, list(versions))
     path = HERE / "results" / "bench_lattice.json"
     path.parent.mkdir(parents=True, exist_ok=True)

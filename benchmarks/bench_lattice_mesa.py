@@ -36,6 +36,8 @@ import sys
 import time
 from pathlib import Path
 
+import _machine
+
 #: protocol: (L, agents, radius, wanted like neighbours)
 PROTOCOLS = {"small": (40, 1000, 1, 3), "large": (100, 8000, 2, 8)}
 STEPS = 20
@@ -152,6 +154,7 @@ def main() -> None:
                              "in the repository)")
     parser.add_argument("--mesa-only", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
+    _machine.start()
     if args.mesa_only:
         mesa_main(args.runs)
         return
@@ -207,8 +210,7 @@ def main() -> None:
               f"{row['mesa_unhappy_mean']:>9.4f}+-{row['mesa_unhappy_sem']:.4f}")
     out = Path(__file__).parent / "results" / "bench_lattice_mesa.json"
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps({"machine": {"python": platform.python_version(),
-                                           "platform": platform.platform()},
+    out.write_text(json.dumps({"machine": _machine.describe(),
                                "mesa_version": mesa["mesa_version"], "rows": rows}, indent=2))
     print(f"\nwritten to {out}")
 

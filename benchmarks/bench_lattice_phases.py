@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import platform
 import statistics
 import time
 from pathlib import Path
@@ -33,6 +32,7 @@ from pathlib import Path
 import numpy as np
 from scipy import ndimage
 
+import _machine
 from schelling.lattice import Lattice, segregation_coefficient
 from schelling.lattice import _kernels as K
 from schelling.studies import lattice_phases as phases
@@ -84,6 +84,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="smaller and fewer runs")
     args = parser.parse_args()
+    _machine.start()
     sizes = (30, 50) if args.quick else (30, 50, 100, 200)
     repeats = 3 if args.quick else 5
     t_max = 200.0 if args.quick else 1000.0
@@ -97,8 +98,7 @@ def main() -> None:
               f"{r['ndimage_label_seconds']:10.2e} {r['s_kernel_vs_20_units']:11.2e}")
     out = Path(__file__).parent / "results" / "bench_lattice_phases.json"
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps({"machine": platform.platform(), "python":
-                               platform.python_version(), "quick": args.quick, "rows": rows},
+    out.write_text(json.dumps({"machine": _machine.describe(), "quick": args.quick, "rows": rows},
                               indent=2))
     print(f"written {out}")
 

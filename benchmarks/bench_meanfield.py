@@ -13,12 +13,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import platform
 import time
 from pathlib import Path
 
 import numpy as np
 
+import _machine
 import schelling as sg
 from schelling.wellmixed.jamming import jamming_point, x_inf_curve
 
@@ -34,6 +34,7 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--full", action="store_true")
     args = ap.parse_args()
+    _machine.start()
     # warm the numba cache
     sg.WellMixed(9, 3).mean_field(0.1, t_max=1.0)
     rows = []
@@ -64,7 +65,7 @@ def main() -> None:
               f"{r['value']:.10g}")
     out = Path(__file__).parent / "results" / "meanfield.json"
     out.parent.mkdir(exist_ok=True)
-    out.write_text(json.dumps({"machine": platform.platform(), "processor": platform.processor(),
+    out.write_text(json.dumps({"machine": _machine.describe(),
                                "schelling_version": sg.__version__, "rows": rows}, indent=2))
     print(f"wrote {out}")
 

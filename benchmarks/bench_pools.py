@@ -17,13 +17,11 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-import numpy as np
-
+import _machine
 from schelling.sweep.runners import map_calls
 
 
@@ -52,6 +50,7 @@ def main() -> None:
     ap.add_argument("--tasks", type=int, default=8)
     ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args()
+    _machine.start()
     seeds = list(range(1, args.tasks + 1))
     ring_run(0)  # compile (cache) the kernel once, outside the timings
 
@@ -79,9 +78,7 @@ def main() -> None:
     out = Path(__file__).parent / "results" / "bench_pools.json"
     out.parent.mkdir(exist_ok=True)
     out.write_text(json.dumps({
-        "machine": {"cpus": os.cpu_count(), "python": platform.python_version(),
-                    "platform": platform.platform(), "numpy": np.__version__,
-                    "load_average_1min_at_end": os.getloadavg()[0]},
+        "machine": _machine.describe(),
         "tasks": args.tasks, "workers": args.workers, "rows": rows,
         "runner_over_own_pool": runner / own,
     }, indent=2))

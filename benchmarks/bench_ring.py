@@ -15,10 +15,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import platform
 import time
 from pathlib import Path
 
+import _machine
 from schelling.ring import Ring
 
 
@@ -38,6 +38,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--quick", action="store_true", help="smaller sizes")
     args = parser.parse_args()
+    _machine.start()
     one(10, 1000, 1.0)  # compile / load the numba cache
 
     fig4 = [one(10, 10**6, seed=s) for s in range(3)]
@@ -64,8 +65,7 @@ def main() -> None:
           "(target < 1 s on one core)")
     out = Path(__file__).parent / "results" / "ring.json"
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps({"machine": platform.processor() or platform.machine(),
-                               "python": platform.python_version(),
+    out.write_text(json.dumps({"machine": _machine.describe(),
                                "fig4": fig4, "by_K": by_K, "by_N": by_N,
                                "fig4_best_seconds": best, "fig4_best_cpu_seconds": best_cpu},
                               indent=2))

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import platform
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,6 +25,7 @@ from typing import ClassVar
 
 import numpy as np
 
+import _machine
 from schelling import rules
 from schelling.wellmixed import WellMixed
 from schelling.wellmixed import _meanfield_kernels as kern
@@ -78,6 +78,7 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="smaller runs")
     args = ap.parse_args()
+    _machine.start()
     rows: list[dict] = []
 
     def add(section, case, seconds, baseline=None, **extra):
@@ -129,7 +130,7 @@ def main() -> None:
         print(f"{r['section']:<12} {r['case']:<48} {r['cpu_s']:>11.3e} {ratio:>7}")
     out = Path(__file__).parent / "results" / "rules.json"
     out.parent.mkdir(exist_ok=True)
-    out.write_text(json.dumps({"machine": platform.platform(), "python": platform.python_version(),
+    out.write_text(json.dumps({"machine": _machine.describe(),
                                "rows": rows}, indent=1))
     print(f"written to {out}")
 

@@ -17,7 +17,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import statistics
 import subprocess
 import sys
@@ -26,6 +25,8 @@ import tempfile
 import time
 from io import BytesIO
 from pathlib import Path
+
+import _machine
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -74,6 +75,7 @@ def main() -> None:
     ap.add_argument("--baseline", default=None, help="git commit to compare with")
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "startup.json"))
     opts = ap.parse_args()
+    _machine.start()
 
     trees = {"current": ROOT / "src"}
     with tempfile.TemporaryDirectory() as tmp:
@@ -114,9 +116,7 @@ def main() -> None:
         "benchmark": "command-line start-up (fresh process; median wall and CPU time, user + "
                      "system, of the process)",
         "repeats": opts.repeats, "baseline": opts.baseline,
-        "machine": {"platform": platform.platform(), "processor": platform.processor(),
-                    "python": platform.python_version(), "cpus": os.cpu_count(),
-                    "load_average_at_end": load,
+        "machine": {**_machine.describe(),
                     "note": "cores shared with other jobs: wall times grow with the load, CPU "
                             "times less so; runs interleaved current/baseline"},
         "rows": rows,

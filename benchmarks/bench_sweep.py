@@ -21,7 +21,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import shutil
 import sys
 import tempfile
@@ -35,6 +34,7 @@ os.environ["PYTHONPATH"] = os.pathsep.join(p for p in (PLUGINS, os.environ.get("
                                            if p)
 os.environ["SCHELLING_SWEEP_PLUGINS"] = "schelling_test_kinds"
 
+import _machine  # noqa: E402
 from schelling.seeds import task_seed  # noqa: E402
 from schelling.sweep import SweepSpec, get_kind, run  # noqa: E402
 
@@ -76,6 +76,7 @@ def main() -> None:
     parser.add_argument("--heavy", type=int, default=96, help="CPU-bound tasks for the speed-up")
     parser.add_argument("--heavy-steps", type=int, default=3_000_000)
     args = parser.parse_args()
+    _machine.start()
 
     n, steps = args.tasks, 10
     t_direct = direct(n, steps)
@@ -127,8 +128,7 @@ def main() -> None:
     out = Path(__file__).parent / "results" / "bench_sweep.json"
     out.parent.mkdir(exist_ok=True)
     out.write_text(json.dumps({
-        "machine": {"cpus": os.cpu_count(), "python": platform.python_version(),
-                    "load_average_1min_at_end": os.getloadavg()[0]},
+        "machine": _machine.describe(),
         "direct_per_task_ms": 1e3 * t_direct / n,
         "overhead": rows,
         "heavy_task_seconds": t_one,

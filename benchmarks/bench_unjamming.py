@@ -21,12 +21,12 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import platform
 import time
 from pathlib import Path
 
 import numpy as np
 
+import _machine
 import schelling
 from schelling.studies import finite_cities
 from schelling.wellmixed import WellMixed
@@ -94,6 +94,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer cities, N up to 1e4")
     args = parser.parse_args()
+    _machine.start()
     sizes = [100, 1000, 10000] if args.quick else [100, 1000, 10000, 100000]
     follow_city(MODEL, 100, 0.08, 100.0, seed=1)  # compile / load the kernels first
     rows = []
@@ -123,7 +124,7 @@ def main() -> None:
     out = Path(__file__).parent / "results"
     out.mkdir(exist_ok=True)
     payload = {"benchmark": "bench_unjamming", "schelling": schelling.__version__,
-               "python": platform.python_version(), "machine": platform.machine(),
+               "machine": _machine.describe(),
                "quick": args.quick, "t_max": T_MAX, "rho_c": RHO_C, "cities": rows,
                "early_stop": ratios, "full_estimate": est}
     (out / "bench_unjamming.json").write_text(json.dumps(payload, indent=2))

@@ -19,12 +19,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import platform
 import time
 from pathlib import Path
 
 import numpy as np
 
+import _machine
 import schelling
 from schelling.seeds import replicate_rng
 from schelling.wellmixed import WellMixed
@@ -77,6 +77,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="smaller runs")
     args = parser.parse_args()
+    _machine.start()
     scale = 0.1 if args.quick else 1.0
 
     # warm up (compile)
@@ -84,8 +85,7 @@ def main() -> None:
     time_rejection_free(50, 0.2, 2.0)
 
     results: dict = {"schelling_version": schelling.__version__,
-                     "machine": platform.processor() or platform.machine(),
-                     "python": platform.python_version(), "K": MODEL.K, "T": MODEL.T,
+                     "K": MODEL.K, "T": MODEL.T,
                      "repeats": REPEATS}
 
     # 1. micro throughput
@@ -140,6 +140,7 @@ def main() -> None:
                   f"{f['s_per_unit_time']:10.3g} {m['steps_per_s']:14.3g}")
     results["scaling"] = scaling
 
+    results["machine"] = _machine.describe()
     out = Path(__file__).parent / "results" / "bench_wellmixed_stochastic.json"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(results, indent=2))

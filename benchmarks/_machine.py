@@ -1,0 +1,69 @@
+"""The machine a benchmark ran on, recorded in every result file as ``"machine": ...``.
+
+Call :func:`start` when the benchmark begins (it notes the load average then) and
+:func:`describe` when it writes its JSON (platform, processor, CPUs, memory, Python, numpy,
+numba and schelling versions, the git commit if there is one, the load average at start and
+end). ``benchmarks/tables.py`` states it under every table of the pages.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import subprocess
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parent.parent
+
+_START: list[float] | None = None
+
+
+def _load() -> list[float]:
+    try:
+        return [round(x, 2) for x in os.getloadavg()]
+    except OSError:  # pragma: no cover - not on every platform
+        return []
+
+
+def start() -> None:
+    """Note the load average now, as the benchmark's start."""
+    global _START
+    _START = _load()
+
+
+def _memory_gb() -> float | None:
+    try:
+        pages, size = os.sysconf("SC_PHYS_PAGES"), os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):  # pragma: no cover
+        return None
+    return round(pages * size / 2**30, 1)
+
+
+def _version(module: str) -> str | None:
+    try:
+        return __import__(module).__version__
+    except ImportError:
+        return None
+
+
+def _git_commit() -> str | None:
+    try:
+        proc = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"],
+                              capture_output=True, text=True, timeout=10, check=False)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return proc.stdout.strip() or None
+
+
+def describe() -> dict[str, Any]:
+    """The machine and software, and the load average at the start and now (the end)."""
+    end = _load()
+    return {"platform": platform.platform(), "processor": platform.processor()
+            or platform.machine(), "cpus": os.cpu_count(), "memory_gb": _memory_gb(),
+            "python": platform.python_version(), "numpy": _version("numpy"),
+            "numba": _version("numba"), "schelling": _version("schelling"),
+            "git_commit": _git_commit(),
+            "load_average_at_start": _START if _START is not None else end,
+            "load_average_at_end": end}
+

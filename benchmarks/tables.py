@@ -1,0 +1,397 @@
+"""The run times and speeds of the pages, made from the committed benchmark results.
+
+Each function takes the repository's root folder and returns Markdown made from the JSON in
+``root/benchmarks/results/`` (written by the ``bench_*.py`` scripts beside this file), ending
+with the machine and its load average during the run. ``docs/_ext/generated.py`` maps the
+pages' generated regions to these functions; ``python docs/_ext/generated.py`` rewrites the
+regions, and the documentation build does the same. A missing result file gives a one-line
+"not measured yet" instead of a table.
+
+    python benchmarks/tables.py [NAME ...]     # print the tables (all, or those named)
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+_SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
+
+
+class _Missing(Exception):
+    pass
+
+
+def _results(root: Path, name: str) -> dict[str, Any]:
+    path = Path(root) / "benchmarks" / "results" / name
+    if not path.is_file():
+        raise _Missing(name)
+    return json.loads(path.read_text(encoding="utf-8"))
+
+
+def _guarded(script: str, result: str) -> Callable:
+    """Turn a missing result file into a sentence saying so."""
+    def wrap(fn: Callable[[Path], str]) -> Callable[[Path], str]:
+        def inner(root: Path) -> str:
+            try:
+                return fn(root)
+            except _Missing:
+                return (f"Not measured yet: run `python benchmarks/{script}` (it writes "
+                        f"`benchmarks/results/{result}`).\n")
+        inner.__name__, inner.__doc__ = fn.__name__, fn.__doc__
+        return inner
+    return wrap
+
+
+def sci(x: float, digits: int = 2) -> str:
+    """``2.5 × 10⁷`` (``digits`` significant figures)."""
+    if x == 0 or not math.isfinite(x):
+        return f"{x:g}"
+    exp = math.floor(math.log10(abs(x)))
+    mant = round(x / 10**exp, digits - 1)
+    if abs(mant) >= 10:
+        mant, exp = mant / 10, exp + 1
+    if exp in (0, 1, 2):
+        return f"{x:.{max(digits - 1 - exp, 0)}f}"
+    return f"{mant:.{digits - 1}f} × 10{str(exp).translate(_SUPERSCRIPT)}"
+
+
+def secs(x: float) -> str:
+    """A duration with about two significant figures: ``0.65 s``, ``7.9 s``, ``734 s``."""
+    if x < 1e-3:
+        return f"{x * 1e6:.2g} µs"
+    if x < 0.1:
+        return f"{x * 1e3:.2g} ms"
+    if x < 10:
+        return f"{x:.2f} s" if x < 1 else f"{x:.1f} s"
+    return f"{x:.0f} s"
+
+
+def _span(values: list[float], fmt: Callable[[float], str]) -> str:
+    lo, hi = min(values), max(values)
+    a, b = fmt(lo), fmt(hi)
+    return a if a == b else f"{a.split(' ')[0]}–{b}" if a.split(" ")[1:] == b.split(" ")[1:] \
+        else f"{a} to {b}"
+
+
+def machine_line(data: dict[str, Any]) -> str:
+    """The machine and its load average (1 minute) at the start and end of the run."""
+    m = data.get("machine")
+    if not isinstance(m, dict):  # an older file: the machine as a string, load at top level
+        m = {"platform": m, "cpus": data.get("cores"), "load_average_at_end":
+             data.get("load_average")}
+    loads = [x[0] for x in (m.get("load_average_at_start"), m.get("load_average_at_end"))
+             if x]
+    load = "–".join(dict.fromkeys(f"{x:.1f}" for x in loads)) or "not recorded"
+    parts = [f"{m['cpus']} CPUs" if m.get("cpus") else None,
+             f"Python {m['python']}" if m.get("python") else None,
+             f"numba {m['numba']}" if m.get("numba") else None,
+             f"schelling {m['schelling']}" if m.get("schelling") else None,
+             f"commit {m['git_commit']}" if m.get("git_commit") else None]
+    return (f"*Machine: {', '.join(p for p in parts if p) or 'not recorded'}; load average "
+            f"{load} (start–end of the run, 1 minute).*")
+
+
+def _table(head: list[str], rows: list[list[str]]) -> str:
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+# --- Model A's mean field -------------------------------------------------------------------
+
+@_guarded("bench_rho_c.py", "rho_c.json")
+def rho_c_table(root: Path) -> str:
+    """The jamming point: each integrator (and plain bisection) side by side, one run."""
+    data = _results(root, "rho_c.json")
+    cols = [("before", "guided, Dormand–Prince"), ("after", "guided, CVODE (stiff)"),
+            ("rodas4", "guided, RODAS4"), ("bisection", "bisection, Dormand–Prince")]
+    cols = [(k, label) for k, label in cols if any(k in r for r in data["rows"])]
+    rows = []
+    for r in data["rows"]:
+        cells = [r["case"]] + [secs(r[k]["wall_s"]) if k in r else "–" for k, _ in cols]
+        cells.append(" → ".join(sci(r[k]["nfev"]) for k in ("before", "after") if k in r))
+        cells.append("yes" if r.get("brackets_overlap") else "no")
+        rows.append(cells)
+    out = [_table(["ρ_c to a bracket of"] + [label for _, label in cols]
+                  + ["evaluations of eq. (2), DP5 → CVODE", "brackets overlap"], rows)]
+    for f in data.get("fresh_process") or []:
+        out.append(f"\nIn a fresh process, ρ_c(9, 3) to 10⁻⁹ with `method=\"{f['method']}\"` "
+                   f"takes {secs(f['first_call_s'])} (first call) and "
+                   f"{secs(f['second_call_s'])} (second).")
+    return "\n".join(out) + "\n\n" + machine_line(data) + "\n"
+
+
+@_guarded("bench_meanfield.py", "meanfield.json")
+def meanfield_table(root: Path) -> str:
+    """The mean field's everyday tasks (``bench_meanfield.py``), one core."""
+    data = _results(root, "meanfield.json")
+    rows = [[r["case"], secs(r["wall_s"]), secs(r["cpu_s"])] for r in data["rows"]]
+    return (_table(["task", "wall", "CPU"], rows) + "\n\n" + machine_line(data) + "\n")
+
+
+@_guarded("bench_rules.py", "rules.json")
+def rules_table(root: Path) -> str:
+    """Other move rules against the paper's: CPU time and its ratio to the paper's rule."""
+    data = _results(root, "rules.json")
+    names = {"rhs": "one evaluation of eq. (2)", "integration": "a whole integration",
+             "engine": "a stochastic run, N = 1000, ρ = 0.2"}
+    rows = [[names.get(r["section"], r["section"]), r["case"], secs(r["cpu_s"]),
+             "" if r["ratio"] is None else f"{r['ratio']:.2f}"] for r in data["rows"]]
+    return (_table(["what", "case", "CPU", "against the first of its group"], rows)
+            + "\n\n" + machine_line(data) + "\n")
+
+
+# --- Model A's exact engines ----------------------------------------------------------------
+
+@_guarded("bench_engine_auto.py --quick", "bench_engine_auto.json")
+def engines_table(root: Path) -> str:
+    """The four exact engines side by side (CPU seconds for 8 seeds, best of 3)."""
+    data = _results(root, "bench_engine_auto.json")
+    rows = []
+    for r in data["side_by_side"]:
+        rows.append([f"{r['rho']:g}, t = 0–{r['t_max']:g}", f"{r['f']:.3f}",
+                     *(f"{r[k + '_s']:.3f}" for k in ("micro", "pairs", "rejection-free",
+                                                      "auto")),
+                     f"{r['auto_vs_best_of_micro_rf']:.2f}×"])
+    out = [f"CPU seconds for {data.get('seeds', 8)} seeds, best of "
+           f"{data['repeats']}, N = 1000, K = {data['K']}, T = {data['T']} (f: moves per "
+           "attempted step):", "",
+           _table(["ρ, time span", "f", "micro", "pairs", "rejection-free", "auto",
+                   "auto against the faster of micro and rejection-free"], rows)]
+    cm = data.get("cost_model")
+    if cm:
+        pk = cm["package"]
+        out.append(f"\nMeasured costs: {cm['c_p']:.1f} ns per candidate step of `pairs`, "
+                   f"{cm['c_r']:.1f} ns per move of `rejection-free` (ratio {cm['ratio']:.2f}); "
+                   f"the package's `auto` uses {pk['c_p']:g} and {pk['c_r']:g} "
+                   f"(ratio {pk['ratio']:.2f}).")
+    try:
+        micro = _results(root, "bench_wellmixed_stochastic.json")["micro_throughput"]
+        rates = [r["steps_per_s"] for r in micro]
+        out.append(f"\n`micro` makes {sci(min(rates))} to {sci(max(rates))} attempted steps "
+                   "per wall second at N = 1000 (`bench_wellmixed_stochastic.py`).")
+    except _Missing:
+        pass
+    return "\n".join(out) + "\n\n" + machine_line(data) + "\n"
+
+
+# --- the lattice ----------------------------------------------------------------------------
+
+def _lattice_names(data: dict[str, Any]) -> list[str]:
+    return [n for n in ("baseline", "this") if n in data.get("versions", {})]
+
+
+def _baseline_label(data: dict[str, Any]) -> str:
+    return data.get("baseline_label", "before")
+
+
+@_guarded("bench_lattice.py --baseline DIR/src", "bench_lattice.json")
+def lattice_command_table(root: Path) -> str:
+    """The whole ``schelling simulate lattice`` process, this version (and a baseline)."""
+    data = _results(root, "bench_lattice.json")
+    w, names = data["whole_command"], _lattice_names(data)
+    head = [""] + [_baseline_label(data) if n == "baseline" else "now" for n in names]
+    wall = [w[n]["best_wall"] for n in names]
+    rows = [["attempts per wall second"] + [sci(x["attempts_per_wall_second"]) for x in wall],
+            ["wall seconds"] + [f"{x['wall_seconds']:.2f}" for x in wall],
+            ["CPU seconds"] + [f"{w[n]['best_cpu']['cpu_seconds']:.2f}" for n in names]]
+    if len(names) == 2:
+        head.append("ratio")
+        speeds = [x["attempts_per_wall_second"] for x in wall]
+        rows[0].append(f"{speeds[1] / speeds[0]:.2f}×")
+        rows[1].append("")
+        rows[2].append("")
+    runs = len(w[names[-1]]["runs"])
+    return (f"`{w['command']}` ({sci(w['attempts'])} attempted moves), best of {runs}:\n\n"
+            + _table(head, rows) + "\n\n" + machine_line(data) + "\n")
+
+
+@_guarded("bench_lattice.py --baseline DIR/src", "bench_lattice.json")
+def lattice_kernel_table(root: Path) -> str:
+    """Attempted moves per CPU second of the lattice kernel, recording only at the ends."""
+    data = _results(root, "bench_lattice.json")
+    names = _lattice_names(data)
+    head = ["rule, L, ρ"] + [_baseline_label(data) if n == "baseline" else "now"
+                             for n in names]
+    rows = []
+    for r in data["kernel"]:
+        frozen = " (freezes)" if r[names[-1]].get("frozen") else ""
+        rows.append([f"{r['rule']}, {r['L']}, {r['rho']:g}{frozen}"]
+                    + [sci(r[n]["attempts_per_cpu_second"]) for n in names])
+    return ("Attempted moves per CPU second:\n\n" + _table(head, rows) + "\n\n"
+            + machine_line(data) + "\n")
+
+
+@_guarded("bench_lattice_mesa.py", "bench_lattice_mesa.json")
+def mesa_table(root: Path) -> str:
+    """Mesa's Schelling model against the package's classic preset, same protocol."""
+    data = _results(root, "bench_lattice_mesa.json")
+    rows, checks = [], []
+    for r in data["rows"]:
+        rows.append([r["protocol"], f"{1e3 * r['mesa_median_seconds']:.0f} ms",
+                     f"{1e3 * r['schelling_median_seconds']:.2f} ms", f"{r['speedup']:.0f}×",
+                     f"{1e3 * r['schelling_simulate_median_seconds']:.2f} ms",
+                     f"{r['speedup_simulate']:.0f}×"])
+        checks.append(f"{r['protocol']}: {r['schelling_unhappy_after_1_mean']:.4f} ± "
+                      f"{r['schelling_unhappy_after_1_sem']:.4f} (ours) and "
+                      f"{r['mesa_unhappy_after_1_mean']:.4f} ± "
+                      f"{r['mesa_unhappy_after_1_sem']:.4f} (Mesa) after 1 step, "
+                      f"{r['schelling_unhappy_mean']:.4f} ± {r['schelling_unhappy_sem']:.4f} "
+                      f"and {r['mesa_unhappy_mean']:.4f} ± {r['mesa_unhappy_sem']:.4f} after "
+                      f"{r['steps']}")
+    runs = data["rows"][0]["runs"]
+    return (f"Building the model plus {data['rows'][0]['steps']} steps, median over {runs} "
+            "runs, both in one benchmark run:\n\n"
+            + _table(["protocol", f"Mesa {data['mesa_version']}", "schelling, `LatticeRun`",
+                      "speed-up", "schelling, `Lattice.simulate`", "speed-up"], rows)
+            + f"\n\nThe fraction of agents unhappy (mean ± standard error over the {runs} "
+            "runs), a check that both run the same rule: " + "; ".join(checks) + ".\n\n"
+            + machine_line(data) + "\n")
+
+
+@_guarded("bench_lattice_phases.py", "bench_lattice_phases.json")
+def lattice_phases_table(root: Path) -> str:
+    """The lattice phase-diagram study's costs: a run, its recording, the observables."""
+    data = _results(root, "bench_lattice_phases.json")
+    rows = [[str(r["L"]), f"{r['rho']:g}", sci(r["simulate_seconds_per_unit"]),
+             f"{100 * r['recording_overhead']:.0f} %", f"{100 * r['task_overhead']:.0f} %",
+             sci(r["s_kernel_seconds"]), sci(r["s_numpy_scipy_seconds"]),
+             sci(r["ndimage_label_seconds"])] for r in data["rows"]]
+    return (_table(["L", "ρ", "CPU s per unit of time", "recording overhead",
+                    "task overhead", "s, kernel (s)", "s, numpy/scipy (s)",
+                    "cluster labels (s)"], rows) + "\n\n" + machine_line(data) + "\n")
+
+
+# --- the explorer ---------------------------------------------------------------------------
+
+@_guarded("bench_explore.py --quick", "bench_explore.json")
+def explore_table(root: Path) -> str:
+    """The explorer in a real browser: frames drawn, attempts simulated, viewed / unwatched."""
+    data = _results(root, "bench_explore.json")
+    rows = []
+    for r in data["rows"]:
+        lo, hi = min(r["ratios"]), max(r["ratios"])
+        spread = "" if len(r["ratios"]) < 2 else f" ({lo:.2f}–{hi:.2f})"
+        rows.append([str(r["L"]), f"{r['fps']:.1f}", sci(r["viewed_attempts_per_s"]),
+                     f"{r['viewed_over_unwatched']:.2f}{spread}",
+                     f"{100 * r['viewed_compute_share']:.0f} % / "
+                     f"{100 * r['unwatched_compute_share']:.0f} %"])
+    n = len(data["rows"][0]["ratios"])
+    return (f"The twin lattice at ρ = {data['rho']:g}, {data['seconds']:g} s per measurement, "
+            f"median of {n} viewed / unwatched pair{'s' if n > 1 else ''}:\n\n"
+            + _table(["L", "frames per second", "attempts per second, viewed",
+                      "viewed / unwatched", "server time in the engine, viewed / unwatched"],
+                     rows) + "\n\n" + machine_line(data) + "\n")
+
+
+# --- Model B, sweeps, start-up --------------------------------------------------------------
+
+@_guarded("bench_ring.py --quick", "ring.json")
+def ring_text(root: Path) -> str:
+    """One replicate of the paper's Fig. 4 (Model B), and the cost per accepted hop."""
+    data = _results(root, "ring.json")
+    fig4 = data["fig4"]
+    cpu = [r["cpu_seconds"] for r in fig4]
+    ns = [r["ns_per_hop"] for r in data["by_K"] + data["by_N"] + fig4]
+    return (f"One replicate of the paper's Fig. 4 (N = 10, K = 10⁶, ρ = 0.1, κ = 0.1, "
+            f"τ = 0.45, to t = 16) takes {_span(cpu, secs)} of CPU ({len(fig4)} seeds); over "
+            f"K = 10³–10⁶ and N = 10–{max(r['N'] for r in data['by_N'])} an accepted hop "
+            f"costs {min(ns):.0f}–{max(ns):.0f} ns.\n\n" + machine_line(data) + "\n")
+
+
+@_guarded("bench_sweep.py", "bench_sweep.json")
+def sweep_text(root: Path) -> str:
+    """What the sweep machinery costs per task, and the speed-up of two workers."""
+    data = _results(root, "bench_sweep.json")
+    over = data["overhead"]
+    rows = [[r["backend"], f"{r['overhead_per_task_without_startup_ms']:.2f} ms",
+             f"{r['startup_seconds']:.2f} s"] for r in over]
+    speed = [[r["backend"], f"{r['seconds']:.1f} s", f"{r['speedup']:.2f}×",
+              f"{r['speedup_without_startup']:.2f}×"] for r in data["speedup"]]
+    return (f"The machinery's cost per task ({over[0]['tasks']} tiny tasks), beyond the task "
+            "itself, and the start-up and shut-down of the backend:\n\n"
+            + _table(["backend", "cost per task", "start-up and shut-down"], rows)
+            + f"\n\n{data['speedup'][0]['tasks']} CPU-bound tasks of "
+            f"{secs(data['heavy_task_seconds'])} each:\n\n"
+            + _table(["backend", "wall", "speed-up", "speed-up without start-up"], speed)
+            + "\n\n" + machine_line(data) + "\n")
+
+
+@_guarded("bench_startup.py", "startup.json")
+def startup_table(root: Path) -> str:
+    """Start-up of the command line: median wall and CPU time of a fresh process."""
+    data = _results(root, "startup.json")
+    base = data.get("baseline")
+    head = ["command", "wall", "CPU"] + ([f"wall at {base}", f"CPU at {base}",
+                                          "ratio (wall)"] if base else [])
+    rows = []
+    for r in data["rows"]:
+        cells = [f"`{r['command']}`", secs(r["current_wall_median_s"]),
+                 secs(r["current_cpu_median_s"])]
+        if base:
+            cells += [secs(r["baseline_wall_median_s"]), secs(r["baseline_cpu_median_s"]),
+                      f"{r['speedup_wall']:.2f}×"]
+        rows.append(cells)
+    return (f"Median of {data['repeats']} fresh processes:\n\n" + _table(head, rows) + "\n\n"
+            + machine_line(data) + "\n")
+
+
+@_guarded("bench_reproduce.py", "reproduce.json")
+def reproduce_text(root: Path) -> str:
+    """How long ``schelling reproduce`` takes (``--quick``, and the full settings if timed)."""
+    data = _results(root, "reproduce.json")
+    by = {r["settings"]: r for r in data["rows"]}
+    cpus = (data.get("machine") or {}).get("cpus", "?")
+    parts = []
+    if "full" in by:
+        parts.append(f"`schelling reproduce` took {by['full']['wall_seconds'] / 60:.0f} min")
+    else:
+        parts.append("`schelling reproduce` takes several minutes (the full settings)")
+    if "quick" in by:
+        parts.append(f"`--quick` {by['quick']['wall_seconds']:.0f} s")
+    return (f"{'; '.join(parts)} (wall clock, {cpus} CPUs, "
+            f"`benchmarks/bench_reproduce.py`).\n\n" + machine_line(data) + "\n")
+
+
+@_guarded("bench_unjamming.py", "bench_unjamming.json")
+def unjamming_text(root: Path) -> str:
+    """Following finite cities: cost per city, the early stop, the full study's estimate."""
+    data = _results(root, "bench_unjamming.json")
+    by_N: dict[int, list[dict]] = {}
+    for r in data["cities"]:
+        by_N.setdefault(r["N"], []).append(r)
+    rows = [[f"10{str(round(math.log10(N))).translate(_SUPERSCRIPT)}"
+             if math.log10(N).is_integer() else str(N),
+             _span([r["simulate_s"] for r in rs], secs), _span([r["predict_s"] for r in rs],
+                                                               secs),
+             str(sum(r["cities"] for r in rs))] for N, rs in sorted(by_N.items())]
+    early = [f"{r['speedup']:.1f}× at N = {r['N']}" for r in data["early_stop"]]
+    est = data["full_estimate"]
+    return (f"Mean cost of one city at ρ_c and at ρ_c + 0.6/√N, t_max = {data['t_max']:g}, "
+            "one core:\n\n"
+            + _table(["N", "to follow it", "eq. (2) from its start", "cities timed"], rows)
+            + "\n\nFollowing a city only until it is absorbed, or until x < 0.10, is "
+            + (", ".join(early) or "not measured")
+            + " faster than simulating the same city to t_max. The full settings of the "
+            f"study ({est['cities']} cities) would take about {est['cpu_s'] / 60:.0f} CPU "
+            "minutes (the cost per city interpolated in log N from the table).\n\n"
+            + machine_line(data) + "\n")
+
+
+TABLES = {name: fn for name, fn in list(globals().items())
+          if callable(fn) and name.endswith(("_table", "_text")) and not name.startswith("_")}
+
+
+def main(argv: list[str]) -> None:
+    root = Path(__file__).resolve().parent.parent
+    for name in argv or TABLES:
+        print(f"## {name}\n\n{TABLES[name](root)}")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])

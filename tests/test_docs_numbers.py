@@ -1,0 +1,96 @@
+"""Every number on a page has one source.
+
+Run times, speeds and generated tables on the pages (README.md and docs/) live in regions that
+the documentation build regenerates from the repository's data and benchmark results
+(docs/_ext/generated.py). These tests fail when a region's text differs from what its source
+makes now, and when a page quotes a run time or a speed outside a region.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import re
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _generated():
+    spec = importlib.util.spec_from_file_location("generated", ROOT / "docs/_ext/generated.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+generated = _generated()
+PAGES = generated.pages(ROOT)
+
+#: A quoted duration: "8 s", "about 7 minutes", "0.12-0.20 s", "38 min" (not "4.06 s.e.").
+DURATION = re.compile(r"(?<![\w.=^/])\d+(?:\.\d+)?(?:\s?[–-]\s?\d+(?:\.\d+)?)?\s?"
+                      r"(?:s|ms|µs|min|minutes?|seconds?|hours?)(?![\w.-]|\.e)")
+#: A quoted speed or speed-up: "per second", "per wall second", "2.1×", "4.3x faster".
+SPEED = re.compile(r"per (?:wall |CPU )?second|\d(?:\.\d+)?×(?!\s?\d)|\dx faster")
+
+
+def prose_lines(text: str) -> list[tuple[int, str]]:
+    """(number, line) of the lines outside code fences and generated regions, with inline
+    code blanked (a command's `--t-max 1` is not a quoted time)."""
+    skip = set()
+    for m in generated.REGION.finditer(text):
+        first = text.count("\n", 0, m.start())
+        skip.update(range(first + 1, text.count("\n", 0, m.end()) + 2))
+    out, fence = [], False
+    for number, line in enumerate(text.splitlines(), start=1):
+        if line.lstrip().startswith(("```", ":::")):
+            fence = not fence
+            continue
+        if fence or number in skip:
+            continue
+        out.append((number, re.sub(r"`[^`]*`", "``", line)))
+    return out
+
+
+def stray_numbers(text: str) -> list[str]:
+    return [f"{number}: {m.group(0)!r} in {line.strip()[:90]!r}"
+            for number, line in prose_lines(text)
+            for pattern in (DURATION, SPEED) for m in pattern.finditer(line)]
+
+
+def test_the_lint_catches_quoted_times_and_speeds():
+    assert stray_numbers("It takes about 8 s on one core.\n")
+    assert stray_numbers("a 2.1× speed-up\n")
+    assert stray_numbers("1.9e7 attempts per wall second\n")
+    assert stray_numbers("| 38 min 39 s |\n")
+    assert not stray_numbers("within 4.06 s.e. of the mean, T = 3, 10⁻⁹, a 3 × 3 block\n")
+    assert not stray_numbers("```\nschelling simulate --t-max 5 s\n```\n")
+    assert not stray_numbers("run `schelling reproduce --t-max 1`\n")
+    region = "<!-- generated: performance.ring -->\ntakes 0.7 s\n<!-- end generated -->\n"
+    assert not stray_numbers(region)
+    assert stray_numbers(region + "but 9 s here\n")
+
+
+@pytest.mark.parametrize("page", PAGES, ids=lambda p: str(p.relative_to(ROOT)))
+def test_no_page_quotes_a_time_or_a_speed_outside_a_generated_region(page):
+    problems = stray_numbers(page.read_text(encoding="utf-8"))
+    assert not problems, (f"{page.relative_to(ROOT)} quotes run times or speeds typed by hand "
+                          "(put them in a generated region):\n" + "\n".join(problems))
+
+
+@pytest.mark.parametrize("page", PAGES, ids=lambda p: str(p.relative_to(ROOT)))
+def test_generated_regions_match_their_sources(page):
+    text = page.read_text(encoding="utf-8")
+    for name, body in generated.regions(text):
+        assert name in generated.SOURCES, f"{page.name}: region {name!r} has no source"
+        fresh = generated.render(name)
+        assert body == fresh, (f"{page.relative_to(ROOT)}: the region {name!r} differs from its "
+                               f"source {generated.SOURCES[name]}; regenerate it with "
+                               "`python docs/_ext/generated.py`")
+
+
+def test_a_stale_region_is_caught(tmp_path):
+    text = "<!-- generated: x -->\nold\n<!-- end generated -->\n"
+    assert generated.regions(text) == [("x", "old\n")]
+    with pytest.raises(KeyError):
+        generated.regenerate(text)
