@@ -78,15 +78,47 @@ def test_no_page_quotes_a_time_or_a_speed_outside_a_generated_region(page):
                           "(put them in a generated region):\n" + "\n".join(problems))
 
 
-@pytest.mark.parametrize("page", PAGES, ids=lambda p: str(p.relative_to(ROOT)))
-def test_generated_regions_match_their_sources(page):
-    text = page.read_text(encoding="utf-8")
+def _is_script(name: str) -> bool:
+    """A region made by a script of the repository (``benchmarks/tables.py``: reads JSON, fast),
+    not by a module of the package (which may compute, e.g. a bootstrap)."""
+    return generated.SOURCES.get(name, "").rpartition(":")[0].endswith(".py")
+
+
+def _check_regions(page: Path, scripts: bool, text: str | None = None) -> int:
+    """Check the regions of ``page`` (or of ``text``, said to be ``page``) made by scripts or
+    by the package; return how many were checked."""
+    text = page.read_text(encoding="utf-8") if text is None else text
+    checked = 0
     for name, body in generated.regions(text):
         assert name in generated.SOURCES, f"{page.name}: region {name!r} has no source"
+        if _is_script(name) != scripts:
+            continue
         fresh = generated.render(name)
         assert body == fresh, (f"{page.relative_to(ROOT)}: the region {name!r} differs from its "
                                f"source {generated.SOURCES[name]}; regenerate it with "
                                "`python docs/_ext/generated.py`")
+        checked += 1
+    return checked
+
+
+@pytest.mark.parametrize("page", PAGES, ids=lambda p: str(p.relative_to(ROOT)))
+def test_generated_regions_match_their_sources(page):
+    _check_regions(page, scripts=True)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("page", PAGES, ids=lambda p: str(p.relative_to(ROOT)))
+def test_regions_made_by_the_package_match_their_sources(page):
+    _check_regions(page, scripts=False)
+
+
+def test_the_performance_page_is_generated_from_the_benchmarks():
+    page = ROOT / "docs" / "performance.md"
+    assert _check_regions(page, scripts=True) >= 10
+    stale = page.read_text(encoding="utf-8").replace(
+        "<!-- end generated -->", "1 s\n<!-- end generated -->", 1)
+    with pytest.raises(AssertionError, match="differs from its source"):
+        _check_regions(page, scripts=True, text=stale)
 
 
 def test_a_stale_region_is_caught(tmp_path):

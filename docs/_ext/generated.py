@@ -35,14 +35,19 @@ REGION = re.compile(r"(?P<open><!-- generated: (?P<name>[\w.:/-]+) -->\n)(?P<bod
 #: Region name -> where its text is made.
 SOURCES: dict[str, str] = {
     "performance.rho-c": "benchmarks/tables.py:rho_c_table",
+    "performance.meanfield": "benchmarks/tables.py:meanfield_table",
+    "performance.rules": "benchmarks/tables.py:rules_table",
     "performance.engines": "benchmarks/tables.py:engines_table",
     "performance.lattice-command": "benchmarks/tables.py:lattice_command_table",
     "performance.lattice-kernel": "benchmarks/tables.py:lattice_kernel_table",
+    "performance.lattice-phases": "benchmarks/tables.py:lattice_phases_table",
     "performance.mesa": "benchmarks/tables.py:mesa_table",
     "performance.explore": "benchmarks/tables.py:explore_table",
     "performance.ring": "benchmarks/tables.py:ring_text",
     "performance.sweep": "benchmarks/tables.py:sweep_text",
     "performance.startup": "benchmarks/tables.py:startup_table",
+    "finite-cities.speed": "benchmarks/tables.py:unjamming_text",
+    "reproduce.run-time": "benchmarks/tables.py:reproduce_text",
     "finite-cities.activation": "schelling.studies.activation:page_table",
 }
 
