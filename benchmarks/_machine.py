@@ -2,8 +2,8 @@
 
 Call :func:`start` when the benchmark begins (it notes the load average then) and
 :func:`describe` when it writes its JSON (platform, processor, CPUs, memory, Python, numpy,
-numba and schelling versions, the git commit if there is one, the load average at start and
-end). ``benchmarks/tables.py`` states it under every table of the pages.
+numba and schelling versions, the git commit if there is one, the process's niceness, the
+load average at start and end). ``benchmarks/tables.py`` states it under every table of the pages.
 """
 
 from __future__ import annotations
@@ -63,7 +63,7 @@ def describe() -> dict[str, Any]:
             or platform.machine(), "cpus": os.cpu_count(), "memory_gb": _memory_gb(),
             "python": platform.python_version(), "numpy": _version("numpy"),
             "numba": _version("numba"), "schelling": _version("schelling"),
-            "git_commit": _git_commit(),
+            "git_commit": _git_commit(), "niceness": os.nice(0),
             "load_average_at_start": _START if _START is not None else end,
             "load_average_at_end": end}
 

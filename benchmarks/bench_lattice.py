@@ -117,6 +117,13 @@ def whole_command(src: Path) -> dict:
             "attempts_per_cpu_second": COMMAND_ATTEMPTS / cpu, "summary": proc.stdout.strip()}
 
 
+def _commit(folder: Path) -> str | None:
+    """The git commit of the checkout holding ``folder``, if it is one."""
+    proc = subprocess.run(["git", "-C", str(folder), "rev-parse", "--short", "HEAD"],
+                          capture_output=True, text=True, check=False)
+    return proc.stdout.strip() or None
+
+
 def _best(rows: list[dict], key: str) -> dict:
     return min(rows, key=lambda r: r[key])
 
@@ -126,6 +133,9 @@ def main() -> None:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--baseline", type=Path, default=None,
                         help="the src folder of the version to compare with")
+    parser.add_argument("--baseline-commit", default=None,
+                        help="the commit the baseline was checked out at (for the record; "
+                             "found by git when the baseline is a checkout)")
     parser.add_argument("--quick", action="store_true", help="fewer attempts and repeats")
     parser.add_argument("--repeats", type=int, default=None,
                         help="runs of the whole command per version (default 3; quick 1)")
@@ -141,6 +151,8 @@ def main() -> None:
     classic_repeats = 5 if args.quick else 20
 
     out: dict = {"versions": {k: str(v) for k, v in versions.items()}}
+    if args.baseline is not None:
+        out["baseline_commit"] = args.baseline_commit or _commit(args.baseline)
     # 1. the whole command (a first run per version fills numba's cache; not counted)
     for src in versions.values():
         whole_command(src)

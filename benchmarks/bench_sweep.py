@@ -96,6 +96,7 @@ def main() -> None:
                          1e3 * (t - startup - t_direct) / (n - 1)})
 
     h, hs = args.heavy, args.heavy_steps
+    direct(1, hs)  # the first call compiles the task's kernel: not counted
     t_one = direct(3, hs) / 3
     speed = []
     for label, backend in [("1 worker (in-process)", {"workers": 1}),

@@ -60,15 +60,18 @@ def sci(x: float, digits: int = 2) -> str:
     return f"{mant:.{digits - 1}f} × 10{str(exp).translate(_SUPERSCRIPT)}"
 
 
+def _sig(v: float) -> str:
+    """About two significant figures, never in e-notation."""
+    return f"{v:.0f}" if v >= 10 else f"{v:.1f}" if v >= 1 else f"{v:.2g}"
+
+
 def secs(x: float) -> str:
     """A duration with about two significant figures: ``0.65 s``, ``7.9 s``, ``734 s``."""
     if x < 1e-3:
-        return f"{x * 1e6:.2g} µs"
+        return f"{_sig(x * 1e6)} µs"
     if x < 0.1:
-        return f"{x * 1e3:.2g} ms"
-    if x < 10:
-        return f"{x:.2f} s" if x < 1 else f"{x:.1f} s"
-    return f"{x:.0f} s"
+        return f"{_sig(x * 1e3)} ms"
+    return f"{x:.2f} s" if x < 1 else f"{_sig(x)} s"
 
 
 def _span(values: list[float], fmt: Callable[[float], str]) -> str:
@@ -92,8 +95,10 @@ def machine_line(data: dict[str, Any]) -> str:
              f"numba {m['numba']}" if m.get("numba") else None,
              f"schelling {m['schelling']}" if m.get("schelling") else None,
              f"commit {m['git_commit']}" if m.get("git_commit") else None]
+    nice = (f"; run under `nice -n {m['niceness']}` (its wall times count the other work's "
+            "share of the cores)") if m.get("niceness") else ""
     return (f"*Machine: {', '.join(p for p in parts if p) or 'not recorded'}; load average "
-            f"{load} (start–end of the run, 1 minute).*")
+            f"{load} (start–end of the run, 1 minute){nice}.*")
 
 
 def _table(head: list[str], rows: list[list[str]]) -> str:
@@ -140,7 +145,8 @@ def rules_table(root: Path) -> str:
     data = _results(root, "rules.json")
     names = {"rhs": "one evaluation of eq. (2)", "integration": "a whole integration",
              "engine": "a stochastic run, N = 1000, ρ = 0.2"}
-    rows = [[names.get(r["section"], r["section"]), r["case"], secs(r["cpu_s"]),
+    rows = [[names.get(r["section"], r["section"]), r["case"]
+             + (f" (t = 0–{r['t_max']:g})" if "t_max" in r else ""), secs(r["cpu_s"]),
              "" if r["ratio"] is None else f"{r['ratio']:.2f}"] for r in data["rows"]]
     return (_table(["what", "case", "CPU", "against the first of its group"], rows)
             + "\n\n" + machine_line(data) + "\n")
@@ -187,7 +193,8 @@ def _lattice_names(data: dict[str, Any]) -> list[str]:
 
 
 def _baseline_label(data: dict[str, Any]) -> str:
-    return data.get("baseline_label", "before")
+    commit = data.get("baseline_commit")
+    return f"before (commit {commit})" if commit else "before"
 
 
 @_guarded("bench_lattice.py --baseline DIR/src", "bench_lattice.json")
@@ -227,6 +234,13 @@ def lattice_kernel_table(root: Path) -> str:
             + machine_line(data) + "\n")
 
 
+def _versus(row: dict[str, Any], ours: str, theirs: str) -> str:
+    a, ea = row[f"{ours}_mean"], row[f"{ours}_sem"]
+    b, eb = row[f"{theirs}_mean"], row[f"{theirs}_sem"]
+    z = (a - b) / math.hypot(ea, eb) if ea or eb else 0.0
+    return f"{a:.4f} ± {ea:.4f} against {b:.4f} ± {eb:.4f} ({z:+.1f} s.e.)"
+
+
 @_guarded("bench_lattice_mesa.py", "bench_lattice_mesa.json")
 def mesa_table(root: Path) -> str:
     """Mesa's Schelling model against the package's classic preset, same protocol."""
@@ -237,20 +251,17 @@ def mesa_table(root: Path) -> str:
                      f"{1e3 * r['schelling_median_seconds']:.2f} ms", f"{r['speedup']:.0f}×",
                      f"{1e3 * r['schelling_simulate_median_seconds']:.2f} ms",
                      f"{r['speedup_simulate']:.0f}×"])
-        checks.append(f"{r['protocol']}: {r['schelling_unhappy_after_1_mean']:.4f} ± "
-                      f"{r['schelling_unhappy_after_1_sem']:.4f} (ours) and "
-                      f"{r['mesa_unhappy_after_1_mean']:.4f} ± "
-                      f"{r['mesa_unhappy_after_1_sem']:.4f} (Mesa) after 1 step, "
-                      f"{r['schelling_unhappy_mean']:.4f} ± {r['schelling_unhappy_sem']:.4f} "
-                      f"and {r['mesa_unhappy_mean']:.4f} ± {r['mesa_unhappy_sem']:.4f} after "
-                      f"{r['steps']}")
+        after_1 = _versus(r, "schelling_unhappy_after_1", "mesa_unhappy_after_1")
+        after_n = _versus(r, "schelling_unhappy", "mesa_unhappy")
+        checks.append(f"{r['protocol']}: {after_1} after 1 step, {after_n} after {r['steps']}")
     runs = data["rows"][0]["runs"]
     return (f"Building the model plus {data['rows'][0]['steps']} steps, median over {runs} "
             "runs, both in one benchmark run:\n\n"
             + _table(["protocol", f"Mesa {data['mesa_version']}", "schelling, `LatticeRun`",
                       "speed-up", "schelling, `Lattice.simulate`", "speed-up"], rows)
-            + f"\n\nThe fraction of agents unhappy (mean ± standard error over the {runs} "
-            "runs), a check that both run the same rule: " + "; ".join(checks) + ".\n\n"
+            + f"\n\nThe fraction of agents unhappy, ours against Mesa's (mean ± standard error "
+            f"over the {runs} runs; their difference in standard errors), a check that both "
+            "run the same rule: " + "; ".join(checks) + ".\n\n"
             + machine_line(data) + "\n")
 
 
@@ -317,7 +328,7 @@ def sweep_text(root: Path) -> str:
             "itself, and the start-up and shut-down of the backend:\n\n"
             + _table(["backend", "cost per task", "start-up and shut-down"], rows)
             + f"\n\n{data['speedup'][0]['tasks']} CPU-bound tasks of "
-            f"{secs(data['heavy_task_seconds'])} each:\n\n"
+            f"{secs(data['heavy_task_seconds'])} each (called directly):\n\n"
             + _table(["backend", "wall", "speed-up", "speed-up without start-up"], speed)
             + "\n\n" + machine_line(data) + "\n")
 
@@ -375,9 +386,9 @@ def unjamming_text(root: Path) -> str:
     return (f"Mean cost of one city at ρ_c and at ρ_c + 0.6/√N, t_max = {data['t_max']:g}, "
             "one core:\n\n"
             + _table(["N", "to follow it", "eq. (2) from its start", "cities timed"], rows)
-            + "\n\nFollowing a city only until it is absorbed, or until x < 0.10, is "
-            + (", ".join(early) or "not measured")
-            + " faster than simulating the same city to t_max. The full settings of the "
+            + "\n\nFollowing a city only until it is absorbed, or until x < 0.10, is faster "
+            "than simulating the same city to t_max: " + (", ".join(early) or "not measured")
+            + ". The full settings of the "
             f"study ({est['cities']} cities) would take about {est['cpu_s'] / 60:.0f} CPU "
             "minutes (the cost per city interpolated in log N from the table).\n\n"
             + machine_line(data) + "\n")
