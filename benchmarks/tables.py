@@ -290,13 +290,17 @@ def explore_table(root: Path) -> str:
         spread = "" if len(r["ratios"]) < 2 else f" ({lo:.2f}–{hi:.2f})"
         rows.append([str(r["L"]), f"{r['fps']:.1f}", sci(r["viewed_attempts_per_s"]),
                      f"{r['viewed_over_unwatched']:.2f}{spread}",
+                     sci(r["bare_attempts_per_s"]),
                      f"{100 * r['viewed_compute_share']:.0f} % / "
                      f"{100 * r['unwatched_compute_share']:.0f} %"])
     n = len(data["rows"][0]["ratios"])
     return (f"The twin lattice at ρ = {data['rho']:g}, {data['seconds']:g} s per measurement, "
-            f"median of {n} viewed / unwatched pair{'s' if n > 1 else ''}:\n\n"
+            + ("one viewed / unwatched pair" if n == 1 else f"median of {n} viewed / "
+               "unwatched pairs") + " (the engine alone: the stepper in this process, no "
+            "server):\n\n"
             + _table(["L", "frames per second", "attempts per second, viewed",
-                      "viewed / unwatched", "server time in the engine, viewed / unwatched"],
+                      "viewed / unwatched", "the engine alone, attempts per second",
+                      "server time in the engine, viewed / unwatched"],
                      rows) + "\n\n" + machine_line(data) + "\n")
 
 
