@@ -87,9 +87,14 @@ def machine_line(data: dict[str, Any]) -> str:
     if not isinstance(m, dict):  # an older file: the machine as a string, load at top level
         m = {"platform": m, "cpus": data.get("cores"), "load_average_at_end":
              data.get("load_average")}
-    loads = [x[0] for x in (m.get("load_average_at_start"), m.get("load_average_at_end"))
-             if x]
-    load = "–".join(dict.fromkeys(f"{x:.1f}" for x in loads)) or "not recorded"
+    start, end = m.get("load_average_at_start"), m.get("load_average_at_end")
+    if start and end:
+        load = "–".join(dict.fromkeys((f"{start[0]:.1f}", f"{end[0]:.1f}")))
+        load += " (start–end of the run, 1 minute)"
+    elif end:
+        load = f"{end[0]:.1f} (at the end of the run, 1 minute)"
+    else:
+        load = "not recorded"
     parts = [f"{m['cpus']} CPUs" if m.get("cpus") else None,
              f"Python {m['python']}" if m.get("python") else None,
              f"numba {m['numba']}" if m.get("numba") else None,
@@ -98,7 +103,7 @@ def machine_line(data: dict[str, Any]) -> str:
     nice = (f"; run under `nice -n {m['niceness']}` (its wall times count the other work's "
             "share of the cores)") if m.get("niceness") else ""
     return (f"*Machine: {', '.join(p for p in parts if p) or 'not recorded'}; load average "
-            f"{load} (start–end of the run, 1 minute){nice}.*")
+            f"{load}{nice}.*")
 
 
 def _table(head: list[str], rows: list[list[str]]) -> str:
@@ -119,15 +124,18 @@ def rho_c_table(root: Path) -> str:
     rows = []
     for r in data["rows"]:
         cells = [r["case"]] + [secs(r[k]["wall_s"]) if k in r else "–" for k, _ in cols]
+        cells.append(f"{r['speedup']:.2f}×" if "speedup" in r else "–")
         cells.append(" → ".join(sci(r[k]["nfev"]) for k in ("before", "after") if k in r))
         cells.append("yes" if r.get("brackets_overlap") else "no")
         rows.append(cells)
     out = [_table(["ρ_c to a bracket of"] + [label for _, label in cols]
-                  + ["evaluations of eq. (2), DP5 → CVODE", "brackets overlap"], rows)]
-    for f in data.get("fresh_process") or []:
-        out.append(f"\nIn a fresh process, ρ_c(9, 3) to 10⁻⁹ with `method=\"{f['method']}\"` "
-                   f"takes {secs(f['first_call_s'])} (first call) and "
-                   f"{secs(f['second_call_s'])} (second).")
+                  + ["CVODE against DP5", "evaluations of eq. (2), DP5 → CVODE",
+                     "brackets overlap"], rows)]
+    fresh = [f"{secs(f['first_call_s'])} (first call) and {secs(f['second_call_s'])} "
+             f"(second) with `method=\"{f['method']}\"`" for f in data.get("fresh_process") or []]
+    if fresh:
+        out.append("\nIn a fresh process, ρ_c(9, 3) to 10⁻⁹ with the eigenvalue estimate takes "
+                   + "; ".join(fresh) + ".")
     return "\n".join(out) + "\n\n" + machine_line(data) + "\n"
 
 
