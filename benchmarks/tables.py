@@ -232,12 +232,13 @@ def lattice_kernel_table(root: Path) -> str:
     data = _results(root, "bench_lattice.json")
     names = _lattice_names(data)
     head = ["rule, L, ρ"] + [_baseline_label(data) if n == "baseline" else "now"
-                             for n in names]
+                             for n in names] + (["ratio"] if len(names) == 2 else [])
     rows = []
     for r in data["kernel"]:
         frozen = " (freezes)" if r[names[-1]].get("frozen") else ""
-        rows.append([f"{r['rule']}, {r['L']}, {r['rho']:g}{frozen}"]
-                    + [sci(r[n]["attempts_per_cpu_second"]) for n in names])
+        speeds = [r[n]["attempts_per_cpu_second"] for n in names]
+        rows.append([f"{r['rule']}, {r['L']}, {r['rho']:g}{frozen}"] + [sci(x) for x in speeds]
+                    + ([f"{speeds[1] / speeds[0]:.2f}×"] if len(speeds) == 2 else []))
     return ("Attempted moves per CPU second:\n\n" + _table(head, rows) + "\n\n"
             + machine_line(data) + "\n")
 
