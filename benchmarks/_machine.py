@@ -57,9 +57,11 @@ def _git(*args: str) -> str | None:
 
 
 def _git_commit() -> str | None:
-    """The checkout's commit, marked ``+changes`` when tracked files differ from it."""
+    """The checkout's commit, marked ``+changes`` when the measured code (the package, the
+    benchmark scripts) differs from it."""
     commit = _git("rev-parse", "--short", "HEAD")
-    if commit and _git("status", "--porcelain", "--untracked-files=no"):
+    if commit and _git("status", "--porcelain", "--untracked-files=no", "--", "src",
+                       "pyproject.toml", "benchmarks/_machine.py", "benchmarks/bench_*.py"):
         commit += "+changes"
     return commit or None
 

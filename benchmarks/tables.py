@@ -278,13 +278,15 @@ def mesa_table(root: Path) -> str:
 def lattice_phases_table(root: Path) -> str:
     """The lattice phase-diagram study's costs: a run, its recording, the observables."""
     data = _results(root, "bench_lattice_phases.json")
-    rows = [[str(r["L"]), f"{r['rho']:g}", sci(r["simulate_seconds_per_unit"]),
-             f"{100 * r['recording_overhead']:.0f} %", f"{100 * r['task_overhead']:.0f} %",
-             sci(r["s_kernel_seconds"]), sci(r["s_numpy_scipy_seconds"]),
-             sci(r["ndimage_label_seconds"])] for r in data["rows"]]
-    return (_table(["L", "ρ", "CPU s per unit of time", "recording overhead",
-                    "task overhead", "s, kernel (s)", "s, numpy/scipy (s)",
-                    "cluster labels (s)"], rows) + "\n\n" + machine_line(data) + "\n")
+    rows = [[str(r["L"]), f"{r['rho']:g}", secs(r["simulate_seconds_per_unit"]),
+             f"+{100 * r['recording_overhead']:.0f} %", f"+{100 * r['task_overhead']:.0f} %",
+             secs(r["s_kernel_seconds"]), secs(r["s_numpy_scipy_seconds"]),
+             secs(r["ndimage_label_seconds"])] for r in data["rows"]]
+    return ("The rule of Gauvin et al. on free edges; CPU time, medians of repeats:\n\n"
+            + _table(["L", "ρ", "a run, per unit of time", "recording every 20 units",
+                      "as a sweep task", "segregation coefficient s, in the kernel",
+                      "s, by numpy and scipy", "cluster labels alone (scipy)"], rows)
+            + "\n\n" + machine_line(data) + "\n")
 
 
 # --- the explorer ---------------------------------------------------------------------------
@@ -334,7 +336,7 @@ def sweep_text(root: Path) -> str:
     data = _results(root, "bench_sweep.json")
     over = data["overhead"]
     rows = [[r["backend"], f"{r['overhead_per_task_without_startup_ms']:.2f} ms",
-             f"{r['startup_seconds']:.2f} s"] for r in over]
+             secs(r['startup_seconds'])] for r in over]
     speed = [[r["backend"], f"{r['seconds']:.1f} s", f"{r['speedup']:.2f}×",
               f"{r['speedup_without_startup']:.2f}×"] for r in data["speedup"]]
     return (f"The machinery's cost per task ({over[0]['tasks']} tiny tasks), beyond the task "
