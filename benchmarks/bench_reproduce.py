@@ -35,8 +35,9 @@ def run(quick: bool) -> dict:
     if proc.returncode:
         sys.exit(f"schelling reproduce failed:\n{proc.stderr[-2000:]}")
     report = json.loads(proc.stdout)
-    figures = {f["name"]: f.get("seconds") for f in report.get("figures", [])}
+    figures = {name: f.get("seconds") for name, f in report.get("figures", {}).items()}
     return {"settings": "quick" if quick else "full", "wall_seconds": wall,
+            "command_seconds": report.get("seconds"),
             "cpu_seconds": (after.ru_utime - before.ru_utime)
             + (after.ru_stime - before.ru_stime), "figure_seconds": figures}
 
