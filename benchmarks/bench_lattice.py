@@ -150,7 +150,10 @@ def main() -> None:
     repeats = args.repeats or (1 if args.quick else 3)
     classic_repeats = 5 if args.quick else 20
 
-    out: dict = {"versions": {k: str(v) for k, v in versions.items()}}
+    # where each version came from, without the machine's paths
+    out: dict = {"versions": {"this": "src/ of this checkout", **(
+        {"baseline": f"--baseline {args.baseline.name}/ (a checkout's src/)"}
+        if args.baseline is not None else {})}}
     if args.baseline is not None:
         out["baseline_commit"] = args.baseline_commit or _commit(args.baseline)
     # 1. the whole command (a first run per version fills numba's cache; not counted)

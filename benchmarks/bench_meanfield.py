@@ -1,4 +1,4 @@
-"""Speed of Model A's mean field (issue: foundation and mean-field theory).
+"""Speed of Model A's mean field.
 
 Targets, one core: rho_c (K=9, T=3) to 1e-9 in under 10 s; x_inf at 100 values of rho
 in under 10 s; rho_c for K = 30 in under a minute.
