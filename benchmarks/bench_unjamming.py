@@ -1,8 +1,8 @@
 """Cost of the finite-cities study (schelling.wellmixed.unjamming, studies.finite_cities).
 
-1. one city followed to its fate (t_max = 1e4, K = 9, T = 3): seconds of the rejection-free
-   engine (follow_city, stopped once absorbed or unjammed) and of eq. (2) from its start
-   (predict_fate), at rho = rho_c and rho = 0.08, for N = 1e2 .. 1e5;
+1. one city followed to its fate (t_max = 1e4, K = 9, T = 3): seconds of the default engine
+   (follow_city, stopped once absorbed or unjammed) and of eq. (2) from its start
+   (predict_fate), at rho = rho_c and rho = rho_c + 0.6 N^-1/2, for N = 1e2 .. 1e5;
 2. side by side in one run: following a city that unjams, against simulating the same city
    (same seed, same engine) all the way to t_max with ``simulate`` (what the early stop saves);
 3. the CPU time of the FULL settings of studies.finite_cities, estimated from (1) (cities per
@@ -10,7 +10,8 @@
    two workers.
 
 Each timing is the mean over the cities (their costs differ by their fates: an absorbed city
-stops early, an unjamming one runs until x < 0.1). The machine is shared: compare ratios.
+stops early, an unjamming one runs until x < 0.1). Times are CPU time of this process (the
+machine is shared).
 Prints a table and writes benchmarks/results/bench_unjamming.json.
 
     python benchmarks/bench_unjamming.py [--quick]
@@ -40,11 +41,11 @@ T_MAX = 1e4
 def time_cities(N: int, rho: float, cities: int, seed: int = 11) -> dict:
     sim, pred, fates = [], [], []
     for i in range(cities):
-        start = time.perf_counter()
+        start = time.process_time()
         fate = follow_city(MODEL, N, rho, T_MAX, seed=seed, replicate=i, predict=False)
-        mid = time.perf_counter()
+        mid = time.process_time()
         predict_fate(MODEL, fate.initial_counts)
-        end = time.perf_counter()
+        end = time.process_time()
         sim.append(mid - start)
         pred.append(end - mid)
         fates.append(fate)
@@ -59,15 +60,15 @@ def time_cities(N: int, rho: float, cities: int, seed: int = 11) -> dict:
 def early_stop_ratio(N: int, rho: float, seed: int = 5, tries: int = 40) -> dict | None:
     """Follow the first unjamming city among replicates 0.. and simulate it to t_max."""
     for i in range(tries):
-        start = time.perf_counter()
+        start = time.process_time()
         fate = follow_city(MODEL, N, rho, T_MAX, seed=seed, replicate=i, predict=False)
-        followed = time.perf_counter() - start
+        followed = time.process_time() - start
         if fate.status != "unjammed":
             continue
-        start = time.perf_counter()
+        start = time.process_time()
         ens = MODEL.simulate(N=N, rho=rho, t_max=T_MAX, seed=seed, replicate_ids=[i],
                              record_every=T_MAX / 1000, progress=False)
-        full = time.perf_counter() - start
+        full = time.process_time() - start
         return {"N": N, "rho": rho, "replicate": i, "unjamming_time": fate.unjamming_time,
                 "followed_s": followed, "to_t_max_s": full, "speedup": full / followed,
                 "moves_followed": fate.moves, "moves_to_t_max": int(ens.data["moves"][0])}

@@ -398,8 +398,8 @@ def unjamming_text(root: Path) -> str:
              str(sum(r["cities"] for r in rs))] for N, rs in sorted(by_N.items())]
     early = [f"{r['speedup']:.1f}× at N = {r['N']}" for r in data["early_stop"]]
     est = data["full_estimate"]
-    return (f"Mean cost of one city at ρ_c and at ρ_c + 0.6/√N, t_max = {data['t_max']:g}, "
-            "one core:\n\n"
+    return (f"Mean CPU time of one city at ρ_c and at ρ_c + 0.6/√N, t_max = {data['t_max']:g}"
+            ":\n\n"
             + _table(["N", "to follow it", "eq. (2) from its start", "cities timed"], rows)
             + "\n\nFollowing a city only until it is absorbed, or until x < 0.10, is faster "
             "than simulating the same city to t_max: " + (", ".join(early) or "not measured")
