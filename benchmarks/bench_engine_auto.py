@@ -127,7 +127,8 @@ def main() -> None:
 
     results: dict = {"schelling_version": schelling.__version__,
                      "K": MODEL.K, "T": MODEL.T,
-                     "repeats": REPEATS, "seeds": len(SEEDS)}
+                     "repeats": REPEATS, "seeds": len(SEEDS),
+                     "quick": args.quick}
 
     cm = cost_model(t_max=200.0 * scale)
     results["cost_model"] = cm

@@ -66,7 +66,7 @@ def main() -> None:
     out = Path(__file__).parent / "results" / "ring.json"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps({"machine": _machine.describe(),
-                               "fig4": fig4, "by_K": by_K, "by_N": by_N,
+                               "quick": args.quick, "fig4": fig4, "by_K": by_K, "by_N": by_N,
                                "fig4_best_seconds": best, "fig4_best_cpu_seconds": best_cpu},
                               indent=2))
     print(f"wrote {out}")

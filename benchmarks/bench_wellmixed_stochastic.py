@@ -86,7 +86,7 @@ def main() -> None:
 
     results: dict = {"schelling_version": schelling.__version__,
                      "K": MODEL.K, "T": MODEL.T,
-                     "repeats": REPEATS}
+                     "repeats": REPEATS, "quick": args.quick}
 
     # 1. micro throughput
     rows = [time_micro(1000, rho, 20000 * scale) for rho in (0.05, 0.08, 0.2)]

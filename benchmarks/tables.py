@@ -172,7 +172,8 @@ def engines_table(root: Path) -> str:
                      *(f"{r[k + '_s']:.3f}" for k in ("micro", "pairs", "rejection-free",
                                                       "auto")),
                      f"{r['auto_vs_best_of_micro_rf']:.2f}×"])
-    out = [f"CPU seconds for {data.get('seeds', 8)} seeds, best of "
+    quick = " (`--quick`: shorter runs)" if data.get("quick") else ""
+    out = [f"CPU seconds{quick} for {data.get('seeds', 8)} seeds, best of "
            f"{data['repeats']}, N = 1000, K = {data['K']}, T = {data['T']} (f: moves per "
            "attempted step):", "",
            _table(["ρ, time span", "f", "micro", "pairs", "rejection-free", "auto",
@@ -187,8 +188,11 @@ def engines_table(root: Path) -> str:
     try:
         micro = _results(root, "bench_wellmixed_stochastic.json")["micro_throughput"]
         rates = [r["steps_per_s"] for r in micro]
+        load = _results(root, "bench_wellmixed_stochastic.json")["machine"]
+        load = load.get("load_average_at_end") or [float("nan")]
         out.append(f"\n`micro` makes {sci(min(rates))} to {sci(max(rates))} attempted steps "
-                   "per wall second at N = 1000 (`bench_wellmixed_stochastic.py`).")
+                   "per wall second at N = 1000 (`bench_wellmixed_stochastic.py`, load average "
+                   f"{load[0]:.1f} at its end).")
     except _Missing:
         pass
     return "\n".join(out) + "\n\n" + machine_line(data) + "\n"
