@@ -379,13 +379,14 @@ def reproduce_text(root: Path) -> str:
     cpus = (data.get("machine") or {}).get("cpus", "?")
     parts = []
     if "full" in by:
-        parts.append(f"`schelling reproduce` took {by['full']['wall_seconds'] / 60:.0f} min")
+        parts.append(f"`schelling reproduce` took {by['full']['wall_seconds'] / 60:.0f} min "
+                     "(the full settings)")
     else:
         parts.append("`schelling reproduce` takes several minutes (the full settings)")
     if "quick" in by:
         parts.append(f"`--quick` {by['quick']['wall_seconds']:.0f} s")
-    return (f"{'; '.join(parts)} (wall clock, {cpus} CPUs, "
-            f"`benchmarks/bench_reproduce.py`).\n\n" + machine_line(data) + "\n")
+    return (f"{'; '.join(parts)} (wall clock, on {cpus} CPUs shared with other work, "
+            f"measured by `benchmarks/bench_reproduce.py`).\n\n" + machine_line(data) + "\n")
 
 
 @_guarded("bench_unjamming.py", "bench_unjamming.json")
