@@ -139,6 +139,18 @@ def rho_c_table(root: Path) -> str:
     return "\n".join(out) + "\n\n" + machine_line(data) + "\n"
 
 
+@_guarded("bench_stiff_candidates.py", "stiff_candidates.json")
+def stiff_candidates_table(root: Path) -> str:
+    """Each candidate integrator over one window of the bottleneck, against a reference."""
+    data = _results(root, "stiff_candidates.json")
+    rows = [[f"{r['case']}, {r['rtol']:.0e}", r["candidate"], secs(r["wall_s"]),
+             str(r["nfev"]), "–" if r["nlu"] is None else str(r["nlu"]),
+             f"{r['max_rel_error']:.1e} ({r['W_rel_error']:.1e})"] for r in data["rows"]]
+    return (_table(["case, rtol", "candidate", "wall", "evaluations of eq. (2)",
+                    "LU or Jacobians", "max rel. error (W)"], rows) + "\n\n"
+            + machine_line(data) + "\n")
+
+
 @_guarded("bench_meanfield.py", "meanfield.json")
 def meanfield_table(root: Path) -> str:
     """The mean field's everyday tasks (``bench_meanfield.py``), one core."""

@@ -35,6 +35,7 @@ REGION = re.compile(r"(?P<open><!-- generated: (?P<name>[\w.:/-]+) -->\n)(?P<bod
 #: Region name -> where its text is made.
 SOURCES: dict[str, str] = {
     "performance.rho-c": "benchmarks/tables.py:rho_c_table",
+    "performance.stiff-candidates": "benchmarks/tables.py:stiff_candidates_table",
     "performance.meanfield": "benchmarks/tables.py:meanfield_table",
     "performance.rules": "benchmarks/tables.py:rules_table",
     "performance.engines": "benchmarks/tables.py:engines_table",
@@ -49,6 +50,11 @@ SOURCES: dict[str, str] = {
     "finite-cities.speed": "benchmarks/tables.py:unjamming_text",
     "reproduce.run-time": "benchmarks/tables.py:reproduce_text",
     "finite-cities.activation": "schelling.studies.activation:page_table",
+    "lattice.jamming-setups": "schelling.studies.lattice_jamming:setups_table",
+    "report.summary": "schelling.report.pages:summary_table",
+    "report.fig3-exponent": "schelling.report.pages:fig3_exponent",
+    "lattice-phases.gauvin-destination": "schelling.studies.gauvin_destination:page_tables",
+    "lattice-phases.t-s": "schelling.studies.gauvin_destination:t_s_table",
 }
 
 

@@ -42,7 +42,9 @@ def _rule_payload(model) -> dict:
 
 
 def _add_integrator(p: argparse.ArgumentParser) -> None:
-    _declared.PARAMS.add_arguments(p, "method", "dt")
+    # no default here: each command chooses its own (the mean field Dormand-Prince, the
+    # searches for rho_c the stiff integrator)
+    _declared.PARAMS.add_arguments(p, "method", "dt", method={"default": None})
 
 
 def _meanfield(args: argparse.Namespace):
@@ -51,8 +53,8 @@ def _meanfield(args: argparse.Namespace):
 
     model = wellmixed_model(args)
     check_meanfield(model.K, args.t_max, args.dt)
-    tr = integrate(model, args.rho, t_max=args.t_max, method=args.method, dt=args.dt,
-                   initial=args.initial, progress=None)
+    tr = integrate(model, args.rho, t_max=args.t_max, method=args.method or "adaptive",
+                   dt=args.dt, initial=args.initial, progress=None)
     if args.out:
         tr.save(args.out)
     slowest = None
@@ -82,11 +84,11 @@ def _meanfield(args: argparse.Namespace):
 
 
 def _jamming(args: argparse.Namespace):
-    from ..wellmixed.jamming import jamming_point
+    from ..wellmixed.jamming import SEARCH_METHOD, jamming_point
 
     model = wellmixed_model(args)
     _check_tol(args.tol)
-    jp = jamming_point(model, tol=args.tol, method=args.method, dt=args.dt,
+    jp = jamming_point(model, tol=args.tol, method=args.method or SEARCH_METHOD, dt=args.dt,
                        eigen=not args.no_eigen)
     payload = jp.to_dict()
     if not jp.has_transition:
@@ -131,7 +133,8 @@ def _relaxation(args: argparse.Namespace):
     import numpy as np
 
     deltas = np.geomspace(args.delta_min, args.delta_max, args.points)
-    fit = relaxation_times(model, deltas, method=args.method, dt=args.dt, tol=args.tol)
+    fit = relaxation_times(model, deltas, method=args.method or "adaptive", dt=args.dt,
+                           tol=args.tol)
     limit = _limit(fit, args.tol)
     payload = {"K": model.K, "T": model.T, **_rule_payload(model), "rho_c": fit.rho_c,
                "method": fit.method,
@@ -153,6 +156,7 @@ def _relaxation(args: argparse.Namespace):
 
 def _phase_diagram(args: argparse.Namespace):
     from ..studies.phase_diagram import phase_diagram
+    from ..wellmixed.jamming import SEARCH_METHOD
 
     _check_tol(args.tol)
     check_meanfield(args.K_max, dt=args.dt)
@@ -160,10 +164,11 @@ def _phase_diagram(args: argparse.Namespace):
                                  ("compare", args.compare), ("strict", args.strict))
                if v not in (None, False)}
     phi = phi_from_args(args)
-    pdg = phase_diagram(args.K_max, tol=args.tol, method=args.method, dt=args.dt,
+    method = args.method or SEARCH_METHOD
+    pdg = phase_diagram(args.K_max, tol=args.tol, method=method, dt=args.dt,
                         workers=args.workers, store=args.store, K_min=args.K_min,
                         rule_options=options, phi=phi)
-    payload = {"K_max": args.K_max, "tol": args.tol, "method": args.method,
+    payload = {"K_max": args.K_max, "tol": args.tol, "method": method,
                "rule_options": options, "phi": phi, "store": args.store, "points": pdg.points}
     variant = ", ".join([*(f"{k}={v}" for k, v in options.items()),
                          *([f"phi={phi:g}"] if phi != DEFAULT_PHI else [])])

@@ -3,7 +3,9 @@
 ``schelling explore`` (or :func:`serve`) starts a local web server; each browser tab gets its
 own session (:class:`~schelling.explore.session.Session`) that steps one of the library's
 engines (:mod:`schelling.explore.runs`) and streams pictures and series to the page over a
-websocket (:mod:`schelling.explore.protocol`). The models know nothing of it.
+websocket (:mod:`schelling.explore.protocol`). The models know nothing of it. Served to a room,
+it asks for a token (:mod:`~schelling.explore.access`) and keeps to its
+:class:`~schelling.explore.limits.Limits`.
 
 In a notebook, ``sg.explore(model)`` (this package, called) or ``model.explore()`` shows the same
 page in the output cell (:mod:`schelling.explore.widget`, the ``notebook`` extra).
@@ -15,6 +17,7 @@ import sys
 import types
 from typing import Any
 
+from .limits import Limits
 from .runs import make_run
 from .schema import MODELS, SCHEMAS
 from .server import create_app, serve
@@ -32,4 +35,4 @@ class _Explore(types.ModuleType):
 
 sys.modules[__name__].__class__ = _Explore
 
-__all__ = ["MODELS", "SCHEMAS", "create_app", "make_run", "serve"]
+__all__ = ["MODELS", "SCHEMAS", "Limits", "create_app", "make_run", "serve"]

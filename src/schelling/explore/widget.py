@@ -85,6 +85,8 @@ function render({ model, el }) {
     addEventListener: (t, f, o) => root.addEventListener(t, f, o),
     execCommand: (...a) => globalThis.document.execCommand(...a),
     get body() { return root.querySelector(".explorer-body"); },
+    // the page's :root: custom properties set on the host are inherited by the shadow tree
+    get documentElement() { return host; },
   };
   const addListener = (t, f, o) => { listeners.push([t, f, o]); real.addEventListener(t, f, o); };
   const win = new Proxy(real, {
@@ -142,7 +144,8 @@ def page_css() -> str:
 
 def build_esm() -> str:
     """The widget's ES module, from the page's own files (read now, not copied)."""
-    page = "\n".join((STATIC / name).read_text(encoding="utf-8") for name in ("plot.js", "app.js"))
+    page = "\n".join((STATIC / name).read_text(encoding="utf-8")
+                     for name in ("plot.js", "map.js", "app.js"))
     return (_HOST_JS.replace("/*CSS*/", json.dumps(page_css()))
             .replace("/*MARKUP*/", json.dumps(page_markup()))
             .replace("/*PAGE*/", page))

@@ -37,6 +37,7 @@ Preset = Literal["twin", "gauvin", "classic"]
 Boundary = Literal["periodic", "free"]
 Neighbourhood = Literal["moore", "von_neumann"]
 Schedule = Literal["pairs", "sweep"]
+Destination = Literal["site", "choose"]
 
 
 VACANT, A, B = 0, 1, 2
@@ -109,6 +110,7 @@ class LatticeParams:
     wanted_count: int | None = None
     phi: float = _rules.DEFAULT_PHI
     schedule: Schedule | None = None
+    destination: Destination = "site"
 
     def __post_init__(self) -> None:
         rule = self.rule
@@ -152,6 +154,10 @@ class LatticeParams:
         if schedule not in SCHEDULES:
             raise SchellingError(f"schedule must be 'pairs' or 'sweep'; got schedule={schedule!r}")
         object.__setattr__(self, "schedule", schedule)
+        _params.PARAMS["destination"].check(self.destination)
+        if self.destination == "choose" and (rule != "gauvin" or schedule != "pairs"):
+            raise SchellingError("destination='choose' is a reading of the gauvin preset: it "
+                                 "takes rule='gauvin' (and its schedule, 'pairs')")
         self.tables  # noqa: B018  (the rule must fit this neighbourhood: fail now, not later)
 
     def _validate_rule_object(self) -> None:
@@ -320,6 +326,8 @@ class LatticeParams:
             text = f"classic ({want})"
         elif isinstance(self.rule, str):
             text = f"{self.rule} (T={self.T:g})"
+            if self.destination != "site":
+                text = f"{self.rule} (T={self.T:g}, destination={self.destination})"
         else:
             text = str(self.rule)
         return text if self.phi == _rules.DEFAULT_PHI else f"{text}, phi={self.phi:g}"
@@ -339,6 +347,7 @@ class LatticeParams:
             "wanted_count": self.wanted_count,
             "phi": self.phi,
             "schedule": self.schedule,
+            "destination": self.destination,
         }
 
     @property

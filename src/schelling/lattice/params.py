@@ -15,6 +15,8 @@ RULES: tuple[str, ...] = ("twin", "gauvin", "classic")
 BOUNDARIES: tuple[str, ...] = ("periodic", "free")
 NEIGHBOURHOODS: tuple[str, ...] = ("moore", "von_neumann")
 SCHEDULES: tuple[str, ...] = ("pairs", "sweep")
+#: The gauvin preset's two readings of "a vacancy where it would be satisfied".
+DESTINATIONS: tuple[str, ...] = ("site", "choose")
 
 #: The default threshold of each preset that takes one.
 DEFAULT_T: dict[str, float] = {"twin": 3, "gauvin": 0.5}
@@ -45,6 +47,9 @@ PARAMS = Parameters(
     Parameter("schedule", str, None, choices=SCHEDULES,
               help="pairs: two random sites a step (default); sweep: every agent once a unit "
                    "of time (the classic preset's default)"),
+    Parameter("destination", str, DESTINATIONS[0], choices=DESTINATIONS,
+              help="gauvin: site (an agent and a site a step) or choose (an agent a step "
+                   "picks among the vacancies that satisfy it; a unit: N_agents steps)"),
     Parameter("t_max", float, REQUIRED, minimum=0.0, open_minimum=True,
               unit="units of L*L attempts (classic: sweeps)", help="length of the run"),
     *RUN,

@@ -44,12 +44,23 @@ from ..progress import bar
 from ..results import provenance, save
 from ..validation import check_rho
 from . import _meanfield_kernels as kern
+from . import _stiff_kernels as stiff_kern
 from .definition import WellMixedParams as WellMixed  # the parameters, not the facade
 from .observables import interface_density, patch_interface_weights
+from .params import METHODS as _METHODS
 from .settling import DEFAULT as DEFAULT_SETTLING
 from .settling import SettlingCriterion
 
-Method = Literal["adaptive", "euler"]
+Method = Literal["adaptive", "stiff", "rodas4", "euler"]
+#: The integrators of eq. (2), by name: Dormand-Prince 5(4) ("adaptive"); SUNDIALS' CVODE, BDF
+#: with the analytic Jacobian ("stiff", :mod:`._stiff_cvode`); the Rosenbrock method RODAS4
+#: with the analytic Jacobian, banded LU and Woodbury ("rodas4", :mod:`._stiff_kernels`);
+#: forward Euler ("euler", the paper's scheme).
+METHODS: tuple[str, ...] = _METHODS  # declared once, with the other parameters
+#: The integrators with an error control (rtol, atol).
+ADAPTIVE_METHODS: tuple[str, ...] = ("adaptive", "stiff", "rodas4")
+#: The integrators that need the Jacobian of a rule that factorises.
+JACOBIAN_METHODS: tuple[str, ...] = ("stiff", "rodas4")
 Outcome = Literal["jammed", "segregated", "mixed", "undecided"]
 
 #: Settling criteria (documented in :func:`integrate`). Their values, and the evidence for them,
@@ -586,7 +597,7 @@ class Trajectory:
     x_integral: float
     growth_rate: float  # lambda_PF at the end state (meaningful when jammed)
     conservation_error: float
-    steps: int
+    steps: int  # integrator steps ("stiff": evaluations of eq. (2), about one per step)
     dt: float | None = None
     rtol: float | None = None
     atol: float | None = None
@@ -682,10 +693,20 @@ def _default_record_times(t_max: float, t_first: float = 1e-2, per_decade: int =
     return np.concatenate([[0.0], np.geomspace(t_first, t_max, n)])
 
 
+def resolve_method(model: WellMixed, method: str) -> str:
+    """The integrator that runs ``method`` for ``model``: ``"stiff"`` and ``"rodas4"`` need a
+    rule that factorises (its Jacobian is then banded plus rank 4); for one that does not
+    (logit moves comparing destination and origin) Dormand-Prince (``"adaptive"``)
+    integrates instead, to the same rtol and atol. Every other method is itself."""
+    if method in JACOBIAN_METHODS and not model.tables.factorises:
+        return "adaptive"
+    return method
+
+
 def _check_integrator(method: str, dt: float, rtol: float, atol: float, t_max: float | None
                       ) -> None:
-    if method not in ("adaptive", "euler"):
-        raise SchellingError(f"method must be 'adaptive' or 'euler'; got {method!r}")
+    if method not in METHODS:
+        raise SchellingError(f"method must be one of {', '.join(METHODS)}; got {method!r}")
     if t_max is not None and not (t_max > 0 and math.isfinite(t_max)):
         raise SchellingError(f"t_max must be a positive number; got {t_max}")
     if method == "euler":
@@ -719,8 +740,26 @@ def _use_mirror(model: WellMixed, F0: np.ndarray, symmetric: bool | None) -> boo
     return bool(symmetric)
 
 
-#: Steps of the integrator between two settling checks.
-_CHECK_EVERY = 2000
+#: Steps of the integrator between two settling checks, per method: Dormand-Prince's steps
+#: are limited by stability (h ~ 3 at K = 9), the stiff integrators' by accuracy alone (h of
+#: hundreds in the bottleneck near rho_c), so they are checked more often, for a comparable
+#: time between checks.
+_CHECK_EVERY = {"adaptive": 2000, "rodas4": 50, "euler": 2000}
+#: CVODE ("stiff") runs without returning to Python between checks, for a span of time:
+#: max(_CVODE_SPAN_MIN, _CVODE_SPAN t), so about 50 checks per e-fold of t (Dormand-Prince's
+#: 2000 steps are ~6000 of time in the bottleneck near rho_c, where t ~ 1e6: 0.6%).
+_CVODE_SPAN = 0.02
+_CVODE_SPAN_MIN = 1.0
+
+
+@lru_cache(maxsize=64)
+def _rank_rows(model: WellMixed) -> np.ndarray:
+    """The scalars (m_A, m_B, W_A, W_B) whose rank-1 terms of the Jacobian the stiff
+    integrator keeps: m_A (m_B) is conserved, and left out, when every A (B) agent may
+    leave (:func:`._stiff_kernels.rodas4_advance`)."""
+    op = operators(model)
+    keep = [j for j, conserved in enumerate((*op.trivial_origin, False, False)) if not conserved]
+    return np.array(keep, dtype=np.int64)
 
 
 @dataclass
@@ -737,11 +776,16 @@ class _Integrator:
     y: np.ndarray
     t: float = 0.0
     h: float = 1e-3
-    steps: int = 0
+    steps: int = 0  # for "stiff", evaluations of eq. (2) (CVODE's steps are not reported)
+    cvode: object = None  # the CVODE run of method "stiff", started at the first advance
 
     @classmethod
     def start(cls, model: WellMixed, F0: np.ndarray, symmetric: bool, method: str, dt: float,
               rtol: float, atol: float) -> _Integrator:
+        if method in JACOBIAN_METHODS and operators(model).dense:
+            raise SchellingError(f"method {method!r} needs a rule that factorises (its "
+                                 "Jacobian is then banded plus rank 4); use method 'adaptive' "
+                                 f"for {model.rule.describe()}")
         system = _system(model, symmetric)
         n = len(system.rep_state)
         y = np.zeros(n + 1)
@@ -761,11 +805,20 @@ class _Integrator:
         return target <= self.t
 
     def advance(self, target: float) -> None:
-        """At most :data:`_CHECK_EVERY` steps towards ``target``."""
+        """At most :data:`_CHECK_EVERY` steps towards ``target`` (CVODE: a span of time)."""
         args = self.system.kernel_args
-        if self.method == "adaptive":
-            self.t, self.h, taken, _, status = kern.dp5_advance(
-                self.y, self.t, target, self.h, self.rtol, self.atol, _CHECK_EVERY, *args)
+        if self.method == "stiff":
+            self._advance_cvode(target)
+            return
+        every = _CHECK_EVERY[self.method]
+        if self.method in ADAPTIVE_METHODS:
+            if self.method == "rodas4":
+                self.t, self.h, taken, _, status = stiff_kern.rodas4_advance(
+                    self.y, self.t, target, self.h, self.rtol, self.atol, every,
+                    _rank_rows(self.model), *self.system.args)
+            else:
+                self.t, self.h, taken, _, status = kern.dp5_advance(
+                    self.y, self.t, target, self.h, self.rtol, self.atol, every, *args)
             self.steps += taken
             if status < 0:
                 raise SchellingError(
@@ -773,7 +826,7 @@ class _Integrator:
                     f"rtol={self.rtol} cannot be met; loosen rtol"
                 )
             return
-        todo = min(_CHECK_EVERY, round(target / self.dt) - self.steps)
+        todo = min(every, round(target / self.dt) - self.steps)
         self.steps += kern.euler_advance(self.y, self.t, todo, self.dt, *args)
         self.t = self.steps * self.dt  # no drift: Euler times are exact multiples of dt
         if np.any(self.y[:self.n] < 0):  # the kernel stopped at the first negative F
@@ -781,6 +834,20 @@ class _Integrator:
                 f"the Euler step dt={self.dt} is too large: F went negative at t={self.t:.6g}; "
                 f"use a smaller dt (dt <= 0.1 is safe for K={self.model.K})"
             )
+
+    def _advance_cvode(self, target: float) -> None:
+        from ._stiff_cvode import CvodeRun
+
+        if self.cvode is None:
+            self.cvode = CvodeRun(self.system.args, self.y, self.t, self.rtol, self.atol)
+
+        def failed(t: float, message: str) -> SchellingError:
+            return SchellingError(f"the stiff integrator (CVODE) failed at t={t:.6g}: "
+                                  f"{message}; loosen rtol or use method 'adaptive'")
+
+        self.t = self.cvode.advance(self.y, target, max(_CVODE_SPAN_MIN, _CVODE_SPAN * self.t),
+                                    failed)
+        self.steps = self.cvode.steps()
 
     def rate_norm(self) -> float:
         """max |dF/dt| now."""
@@ -906,8 +973,8 @@ def _trajectory(model: WellMixed, rho: float, F0: np.ndarray, run: _Integrator, 
         growth_rate=lam if near_jam else math.nan,
         conservation_error=float(np.max(np.abs(conserved - conserved0))), steps=run.steps,
         dt=run.dt if method == "euler" else None,
-        rtol=run.rtol if method == "adaptive" else None,
-        atol=run.atol if method == "adaptive" else None,
+        rtol=run.rtol if method in ADAPTIVE_METHODS else None,
+        atol=run.atol if method in ADAPTIVE_METHODS else None,
     )
 
 

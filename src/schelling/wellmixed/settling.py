@@ -60,7 +60,7 @@ SETTLE_RATE_TOL = 1e-13
 #: 1e-13). Same outcomes for NOISE_RATE_TOL in [1e-12, 1e-4]; at 1e-13 the K = 3 run is never
 #: decided (its floor is 1.1e-12).
 NOISE_RATE_TOL = 1e-10
-#: checks without halving max |dF/dt| that make a plateau (and, besides, no halving
+#: checks without halving max |dF/dt| that make a plateau (and no halving
 #: since half the run's age: see :class:`SettlingCriterion`). Same outcomes for NOISE_CHECKS in
 #: [1, 200]; at 2000 the K = 3, T = 1 plateau is followed for longer than measured. An integer:
 #: x10 = 200 and /10 = 2 are both meaningful (scaled() rounds, at least 1).
@@ -79,6 +79,16 @@ NOISE_CHECKS = 20
 # phi = 0.4 just above rho_c (plateau-decided at t = 2.7e6 before) settles by
 # max |dF/dt| < 1e-13 at t = 4.9e6 under all twelve. The symmetric runs' plateau decisions
 # are unchanged (K = 3, T = 1, rho = 0.374 still at t = 1.83e5).
+#
+# The stiff integrator (CVODE's BDF, ``method="stiff"``, the jamming-point search's default)
+# is checked at other times (every 2% of t rather than every 2000 steps, about 50 checks per
+# e-fold of t; in the bottleneck near rho_c that is ~1e4 of time between checks where
+# Dormand-Prince's are ~6e3), so its evidence was taken again: the factor-10 test of
+# tests/wellmixed/test_settling.py (each constant x10 and /10, on the twelve runs there: K, T =
+# 3,1 9,3 9,4 near and far from rho_c, T_A,T_B = 3,4 near and far, full and early-stopping
+# runs) keeps every outcome with either integrator, and the decisions of :func:`decisions` are
+# those of the integrator for both. The plateau test sees fewer, sparser checks with CVODE,
+# but also needs no halving since half the run's age, which does not depend on the cadence.
 
 
 @dataclass(frozen=True)
@@ -150,15 +160,16 @@ class Decision:
 
 def decisions(model, rho: float, criteria: Sequence[SettlingCriterion], *,
               early: bool = False, t_limit: float = 2e7, rtol: float = 1e-10,
-              atol: float = 1e-30) -> list[Decision]:
+              atol: float = 1e-30, method: str = "adaptive") -> list[Decision]:
     """The outcome of eq. (2) from the well-mixed start under each criterion, from one
     integration.
 
     The trajectory of eq. (2) does not depend on the criterion, only where the run stops, so
     one integration, checked by every criterion at the same checks, gives for each exactly the
     outcome and ``t_settle`` of ``integrate(model, rho, settling=c, record=False,
-    t_limit=t_limit, stop_when_segregated=early)`` (the adaptive integrator; ``jamming.outcome``
-    for ``early=False``, a step of the bisection of ``jamming.jamming_point`` for ``early=True``).
+    t_limit=t_limit, stop_when_segregated=early, method=method)`` (an integrator with error
+    control, ``"adaptive"``, ``"stiff"`` or ``"rodas4"``; ``jamming.outcome`` for
+    ``early=False``, a step of the bisection of ``jamming.jamming_point`` for ``early=True``).
     The run goes on until every criterion has decided, or ``t_limit``.
     """
     from . import meanfield as mf  # meanfield imports this module
@@ -168,9 +179,12 @@ def decisions(model, rho: float, criteria: Sequence[SettlingCriterion], *,
         raise SchellingError("criteria must be a non-empty list of SettlingCriterion")
     if not (t_limit > 0 and math.isfinite(t_limit)):
         raise SchellingError(f"t_limit must be a positive number; got {t_limit}")
-    mf._check_integrator("adaptive", 0.01, rtol, atol, t_limit)
+    if method not in mf.ADAPTIVE_METHODS:
+        raise SchellingError(f"method must be one of {', '.join(mf.ADAPTIVE_METHODS)}; "
+                             f"got {method!r}")
+    mf._check_integrator(method, 0.01, rtol, atol, t_limit)
     F0 = mf.initial_state(model, rho, "well-mixed")
-    run = mf._Integrator.start(model, F0, mf._use_mirror(model, F0, None), "adaptive", 0.01,
+    run = mf._Integrator.start(model, F0, mf._use_mirror(model, F0, None), method, 0.01,
                                rtol, atol)
     checks = [mf._Settling(early=early, criterion=c) for c in crits]
     found: list[Decision | None] = [None] * len(crits)
