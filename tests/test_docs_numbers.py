@@ -114,9 +114,10 @@ def test_regions_made_by_the_package_match_their_sources(page):
 
 def test_the_performance_page_is_generated_from_the_benchmarks():
     page = ROOT / "docs" / "performance.md"
-    assert _check_regions(page, scripts=True) >= 10
-    stale = page.read_text(encoding="utf-8").replace(
-        "<!-- end generated -->", "1 s\n<!-- end generated -->", 1)
+    text = page.read_text(encoding="utf-8")
+    names = [name for name, _ in generated.regions(text)]
+    assert len(names) >= 10 and all(_is_script(name) for name in names)
+    stale = text.replace("<!-- end generated -->", "1 s\n<!-- end generated -->", 1)
     with pytest.raises(AssertionError, match="differs from its source"):
         _check_regions(page, scripts=True, text=stale)
 
