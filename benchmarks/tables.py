@@ -323,10 +323,9 @@ def explore_table(root: Path) -> str:
     n = len(data["rows"][0]["ratios"])
     return (f"The twin lattice at ρ = {data['rho']:g}, {data['seconds']:g} s per measurement, "
             + ("one viewed / unwatched pair" if n == 1 else f"median of {n} viewed / "
-               "unwatched pairs") + " (the engine alone: the stepper in this process, no "
-            "server):\n\n"
+               "unwatched pairs") + ":\n\n"
             + _table(["L", "frames per second", "attempts per second, viewed",
-                      "viewed / unwatched", "the engine alone, attempts per second",
+                      "viewed / unwatched", "the engine alone (no server), attempts per second",
                       "server time in the engine, viewed / unwatched"],
                      rows) + "\n\n" + machine_line(data) + "\n")
 
