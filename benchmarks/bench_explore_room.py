@@ -46,6 +46,8 @@ from pathlib import Path
 
 from websockets.asyncio.client import connect
 
+import _machine
+
 ROOT = Path(__file__).resolve().parent.parent
 RHO = 0.2
 FRAME = 1
@@ -396,6 +398,7 @@ def main() -> None:
     ap.add_argument("--model-b-clients", type=int, default=10,
                     help="players while a tab sets Model B up (0: skip that part)")
     args = ap.parse_args()
+    _machine.start()
     if args.quick:
         args.clients, args.seconds, args.newcomers = 8, 3.0, 1
     variants = [("now", None)]
@@ -421,7 +424,8 @@ def main() -> None:
           "cores")
     out = ROOT / "benchmarks" / "results" / "explore_room.json"
     out.parent.mkdir(exist_ok=True)
-    out.write_text(json.dumps({"machine": machine(), "load_average": load,
+    out.write_text(json.dumps({"machine": {**machine(), **_machine.describe()},
+                               "load_average": load,
                                "baseline": args.baseline, "rho": RHO, "args": vars(args),
                                "rows": rows, "model_b_setup": model_b}, indent=2))
     print(f"written to {out}")

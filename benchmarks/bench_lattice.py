@@ -29,12 +29,13 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import resource
 import subprocess
 import sys
 import time
 from pathlib import Path
+
+import _machine
 
 HERE = Path(__file__).resolve().parent
 SRC = HERE.parent / "src"
@@ -116,6 +117,13 @@ def whole_command(src: Path) -> dict:
             "attempts_per_cpu_second": COMMAND_ATTEMPTS / cpu, "summary": proc.stdout.strip()}
 
 
+def _commit(folder: Path) -> str | None:
+    """The git commit of the checkout holding ``folder``, if it is one."""
+    proc = subprocess.run(["git", "-C", str(folder), "rev-parse", "--short", "HEAD"],
+                          capture_output=True, text=True, check=False)
+    return proc.stdout.strip() or None
+
+
 def _best(rows: list[dict], key: str) -> dict:
     return min(rows, key=lambda r: r[key])
 
@@ -125,10 +133,14 @@ def main() -> None:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--baseline", type=Path, default=None,
                         help="the src folder of the version to compare with")
+    parser.add_argument("--baseline-commit", default=None,
+                        help="the commit the baseline was checked out at (for the record; "
+                             "found by git when the baseline is a checkout)")
     parser.add_argument("--quick", action="store_true", help="fewer attempts and repeats")
     parser.add_argument("--repeats", type=int, default=None,
                         help="runs of the whole command per version (default 3; quick 1)")
     args = parser.parse_args()
+    _machine.start()
     versions = {"this": SRC}
     if args.baseline is not None:
         if not (args.baseline / "schelling" / "lattice").is_dir():
@@ -138,10 +150,12 @@ def main() -> None:
     repeats = args.repeats or (1 if args.quick else 3)
     classic_repeats = 5 if args.quick else 20
 
-    out: dict = {"machine": {"python": platform.python_version(),
-                             "processor": platform.processor(),
-                             "platform": platform.platform(), "cpus": os.cpu_count()},
-                 "versions": {k: str(v) for k, v in versions.items()}}
+    # where each version came from, without the machine's paths
+    out: dict = {"versions": {"this": "src/ of this checkout", **(
+        {"baseline": f"--baseline {args.baseline.name}/ (a checkout's src/)"}
+        if args.baseline is not None else {})}}
+    if args.baseline is not None:
+        out["baseline_commit"] = args.baseline_commit or _commit(args.baseline)
     # 1. the whole command (a first run per version fills numba's cache; not counted)
     for src in versions.values():
         whole_command(src)
@@ -177,6 +191,7 @@ def main() -> None:
                                      classic_repeats, 1)
         classic.append(row)
     out["classic_abmfc"] = classic
+    out["machine"] = _machine.describe()
     _print(out, list(versions))
     path = HERE / "results" / "bench_lattice.json"
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -15,13 +15,12 @@ shared). Prints a table and writes benchmarks/results/bench_patches.json.
 from __future__ import annotations
 
 import json
-import os
-import platform
 import time
 from pathlib import Path
 
 import numpy as np
 
+import _machine
 import schelling
 from schelling.patches import make_graph
 from schelling.patches._kernels import simulate_graph
@@ -73,6 +72,7 @@ def _ring_run(N: int, K: int, t_max: float, seed: int = 1):
 
 
 def main() -> None:
+    _machine.start()
     _graph_run(make_graph("ring:3"), 100, 1.0)()  # compile both kernels first
     _ring_run(3, 100, 1.0)()
     ring_rows = []
@@ -100,8 +100,7 @@ def main() -> None:
     for r in speed_rows:
         print(f"{r['graph']:16s} {r['patches']:7d} {r['K']:8.0e} {r['hops']:10d} "
               f"{r['cpu_s']:7.2f} {r['hops_per_s']:10.3g}")
-    out = {"machine": {"platform": platform.platform(), "processor": platform.processor(),
-                       "cpus": os.cpu_count(), "python": platform.python_version(),
+    out = {"machine": {**_machine.describe(),
                        "note": "a busy machine (other jobs running): CPU times of this "
                                "process, best of three"},
            "schelling_version": schelling.__version__, "ring": ring_rows, "graphs": speed_rows}

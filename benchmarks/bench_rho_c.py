@@ -23,12 +23,12 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import subprocess
 import sys
 import time
 from pathlib import Path
 
+import _machine
 import schelling as sg
 from schelling import rules
 from schelling.wellmixed import jamming
@@ -126,6 +126,7 @@ def main() -> None:
     ap.add_argument("--no-bisection", action="store_true")
     ap.add_argument("--no-rodas4", action="store_true")
     args = ap.parse_args()
+    _machine.start()
     for method in ("adaptive", "stiff", "rodas4"):  # warm the numba cache
         sg.WellMixed(9, 3).mean_field(0.1, t_max=1.0, method=method)
     cases = [
@@ -177,7 +178,7 @@ def main() -> None:
 def _write(rows: list[dict], fresh: list[dict] | None) -> Path:
     out = Path(__file__).parent / "results" / "rho_c.json"
     out.parent.mkdir(exist_ok=True)
-    out.write_text(json.dumps({"machine": platform.platform(), "processor": platform.processor(),
+    out.write_text(json.dumps({"machine": _machine.describe(),
                                "cores": os.cpu_count(), "load_average": os.getloadavg(),
                                "schelling_version": sg.__version__, "rows": rows,
                                "fresh_process": fresh}, indent=2))

@@ -28,12 +28,12 @@ from __future__ import annotations
 
 import json
 import os
-import platform
 import time
 from pathlib import Path
 
 import numpy as np
 
+import _machine
 import schelling as sg
 from schelling.wellmixed import _stiff_kernels as sk
 from schelling.wellmixed import meanfield as mf
@@ -131,6 +131,7 @@ def cvode_run(p: Problem, rtol: float, L: float):
 
 
 def main() -> None:
+    _machine.start()
     sg.WellMixed(9, 3).mean_field(0.1, t_max=1.0, method="stiff")  # warm the numba cache
     rows = []
     for label, K, T, rho, t0, L in CASES:
@@ -177,8 +178,7 @@ def main() -> None:
     print(f"load average during the run: {load[0]:.2f} (1 min), {os.cpu_count()} cores")
     out_path = Path(__file__).parent / "results" / "stiff_candidates.json"
     out_path.parent.mkdir(exist_ok=True)
-    out_path.write_text(json.dumps({"machine": platform.platform(),
-                                    "processor": platform.processor(),
+    out_path.write_text(json.dumps({"machine": _machine.describe(),
                                     "cores": os.cpu_count(), "load_average": load,
                                     "schelling_version": sg.__version__, "rows": rows},
                                    indent=2))
