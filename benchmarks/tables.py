@@ -437,3 +437,55 @@ def main(argv: list[str]) -> None:
 
 if __name__ == "__main__":
     main(sys.argv[1:])
+
+
+# --- the explorer for a room ----------------------------------------------------------------
+
+@_guarded("bench_explore_room.py", "explore_room.json")
+def explore_room_table(root: Path) -> str:
+    """Many websocket clients playing at once: the server before its limits against now."""
+    data = _results(root, "explore_room.json")
+    args = data["args"]
+    rows = [[str(r["L"]), r["variant"], f"{r['fps_min']:.1f} / {r['fps_median']:.1f}",
+             secs(r["longest_gap_s"]),
+             f"{secs(r['newcomer_median_s'])} / {secs(r['newcomer_worst_s'])}",
+             f"{r['idle_rss_mb']:.0f} → {r['peak_rss_mb']:.0f} MB"] for r in data["rows"]]
+    text = (f"{args['clients']} websocket clients on the same cores, the lattice at ρ = "
+            f"{data['rho']:g}, every client playing flat out and acknowledging every frame for "
+            f"{args['seconds']:g} s; the server of commit {data['baseline']} against now, one "
+            "after the other:\n\n"
+            + _table(["L", "server", "frames per tab per second (slowest / median)",
+                      "longest wait for a frame",
+                      f"a newcomer's first frame (median / worst of {args['newcomers']})",
+                      "server memory (RSS, idle → peak)"], rows))
+    now = [r for r in data["rows"] if r["variant"] == "now"]
+    held = [f"{r['films_bytes'] / 2**20:.0f} MB at L = {r['L']}" for r in now
+            if r.get("films_bytes") is not None]
+    if held:
+        text += (f"\n\nWith `--memory {args['memory']}` the films of all tabs held "
+                 f"{' and '.join(held)} at the end.")
+    stops = [f"{secs(r['sigterm_exit_s'])} ({r['variant']}, exit status {r['exit_code']})"
+             for r in data["rows"] if r.get("sigterm_exit_s") is not None and r["L"] == 200]
+    if stops:
+        text += f" SIGTERM ended the server in {' and '.join(stops)}."
+    b = {r["variant"]: r for r in data.get("model_b_setup", [])}
+    if "before" in b and "now" in b:
+        text += (f" While a tab set Model B up beside {b['now']['clients']} tabs playing at "
+                 f"L = {b['now']['L']}, the players' longest wait for a frame was "
+                 f"{secs(b['before']['players_longest_gap_s'])} before and "
+                 f"{secs(b['now']['players_longest_gap_s'])} now.")
+    return text + "\n\n" + machine_line(data) + "\n"
+
+
+def explore_limits_text(root: Path) -> str:
+    """The explorer's limits and fair shares, as the code sets them (not measured)."""
+    sys.path.insert(0, str(Path(root) / "src"))
+    from schelling.explore import fair, limits
+
+    return (f"Defaults: at most {limits.MAX_SESSIONS} open tabs (`--max-sessions`); "
+            f"{limits.MEMORY / 2**30:g} GB for the films of all tabs together (`--memory`); a "
+            f"tab that sends nothing for {limits.IDLE_SECONDS / 60:g} minutes is closed. A tab "
+            f"playing alone runs in slices of {fair.TICK:g} s of the clock; when n tabs play, "
+            f"each slice is cut to {fair.ROUND:g}/n s (never below {fair.MIN_SLICE * 1e3:g} "
+            "ms), so a round of every tab stays near one slice and each tab keeps getting "
+            "frames.\n")

@@ -30,8 +30,10 @@ PAGES = generated.pages(ROOT)
 #: A quoted duration: "8 s", "about 7 minutes", "0.12-0.20 s", "38 min" (not "4.06 s.e.").
 DURATION = re.compile(r"(?<![\w.=^/])\d+(?:\.\d+)?(?:\s?[–-]\s?\d+(?:\.\d+)?)?\s?"
                       r"(?:s|ms|µs|min|minutes?|seconds?|hours?)(?![\w.-]|\.e)")
-#: A quoted speed or speed-up: "per second", "per wall second", "2.1×", "4.3x faster".
-SPEED = re.compile(r"per (?:wall |CPU )?second|\d(?:\.\d+)?×(?!\s?\d)|\dx faster")
+#: A quoted speed or speed-up: "1.9e7 attempts per wall second", "2.1×", "4.3x faster" (a
+#: number within a few words of "per second"; "frames per second" alone names a quantity).
+SPEED = re.compile(r"\d[\d.,]*(?:e[+-]?\d+|\s?×\s?10\S*)?\s+(?:\S+\s+){0,3}?per (?:wall |CPU )?"
+                   r"second|\d(?:\.\d+)?×(?!\s?\d)|\dx faster")
 
 
 def prose_lines(text: str) -> list[tuple[int, str]]:
@@ -62,6 +64,8 @@ def test_the_lint_catches_quoted_times_and_speeds():
     assert stray_numbers("It takes about 8 s on one core.\n")
     assert stray_numbers("a 2.1× speed-up\n")
     assert stray_numbers("1.9e7 attempts per wall second\n")
+    assert stray_numbers("2.5 × 10⁷ attempts per second\n")
+    assert not stray_numbers("the frames per second the page draws\n")  # names a quantity
     assert stray_numbers("| 38 min 39 s |\n")
     assert not stray_numbers("within 4.06 s.e. of the mean, T = 3, 10⁻⁹, a 3 × 3 block\n")
     assert not stray_numbers("```\nschelling simulate --t-max 5 s\n```\n")

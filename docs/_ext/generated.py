@@ -44,6 +44,8 @@ SOURCES: dict[str, str] = {
     "performance.lattice-phases": "benchmarks/tables.py:lattice_phases_table",
     "performance.mesa": "benchmarks/tables.py:mesa_table",
     "performance.explore": "benchmarks/tables.py:explore_table",
+    "explore.room": "benchmarks/tables.py:explore_room_table",
+    "explore.limits": "benchmarks/tables.py:explore_limits_text",
     "performance.ring": "benchmarks/tables.py:ring_text",
     "performance.sweep": "benchmarks/tables.py:sweep_text",
     "performance.startup": "benchmarks/tables.py:startup_table",

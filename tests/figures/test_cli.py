@@ -120,22 +120,20 @@ def test_figure_command_rebuilds_one_figure(tmp_path, capsys, tiny_quick):
     assert "invalid choice" in capsys.readouterr().err
 
 
-def test_run_times_are_stated_once():
-    """The run times of `schelling reproduce` are written in one place (the command's module)
-    and the README and the help say the same; no other file of the package states one."""
+def test_no_command_help_quotes_a_run_time():
+    """Run times are measured (benchmarks/results) and quoted on the pages from there (the
+    generated regions, tests/test_docs_numbers.py); the help of a command quotes none, so it
+    cannot drift from them."""
     import re
-    from pathlib import Path
 
     from schelling.cli import build_parser
-    from schelling.cli.reproduce_commands import RUN_TIME_FULL, RUN_TIME_QUICK
 
-    root = Path(__file__).resolve().parents[2]
-    readme = " ".join((root / "README.md").read_text().split())
-    assert f"({RUN_TIME_FULL} on two cores; `--quick` {RUN_TIME_QUICK};" in readme
-    assert len(re.findall(r"\b(minutes?|seconds)\b", readme)) == 2
-    help_text = build_parser().commands.choices["reproduce"].format_help()
-    assert RUN_TIME_FULL in " ".join(help_text.split())
-    assert RUN_TIME_QUICK in " ".join(help_text.split())
-    stated = [p.name for p in (root / "src" / "schelling").rglob("*.py")
-              if re.search(r"\b\d+ minutes\b|a minute or|minute preview", p.read_text())]
-    assert stated == ["reproduce_commands.py"], stated
+    parsers = build_parser()
+    duration = re.compile(r"\b\d+(?:\.\d+)?\s?(?:s|min|minutes?|seconds?|hours?)\b")
+    quoted = {}
+    for name, parser in parsers.commands.choices.items():
+        text = " ".join(parser.format_help().split())
+        if duration.search(text.replace("--t-max", "")):
+            quoted[name] = duration.findall(text)
+    assert not quoted, quoted
+    assert duration.search("takes about 7 minutes")  # the check can fail

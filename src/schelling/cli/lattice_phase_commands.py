@@ -156,7 +156,7 @@ def register(parsers: Parsers) -> None:
                    help="gauvin: frozen/segregated/mixed over (T, rho) beside Gauvin, "
                         "Vannimenus & Nadal (2009); twin: rho_c(L) of the twin lattice")
     p.add_argument("--quick", action="store_true",
-                   help="small settings (a few minutes) instead of the full study")
+                   help="small settings (a preview) instead of the full study")
     p.add_argument("--out", default=None,
                    help="sweep folder (default lattice-phases-RULE[-quick]); rerun to resume")
     p.add_argument("--workers", type=positive_int, default=None,

@@ -9,11 +9,6 @@ from typing import Any
 from ..figures import ALL_FIGURES
 from ._common import Parsers, seed_arg, workers_arg
 
-#: Wall-clock time of ``schelling reproduce`` on two quiet cores, measured; the one place
-#: these numbers are written (the README and the docs say the same).
-RUN_TIME_FULL = "about 7 minutes"
-RUN_TIME_QUICK = "about 35 seconds"
-
 
 def _reproduce(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
     from ..report import reproduce
@@ -72,13 +67,13 @@ def register(parsers: Parsers) -> None:
         "reproduce",
         "reproduce the paper's four figures and two beyond it (NAME.png, NAME.pdf, data "
         "NAME.nc) and a report of its numbers beside ours (report.md, report.json, "
-        f"report.html); {RUN_TIME_FULL} on two cores, --quick {RUN_TIME_QUICK}",
+        "report.html); its run time, measured, is in the documentation (Performance); "
+        "an interrupted run resumes",
         _reproduce,
     )
     _common_options(p, "paper-figures")
     p.add_argument("--quick", action="store_true",
-                   help=f"fewer samples and coarser grids: {RUN_TIME_QUICK} instead of "
-                        f"{RUN_TIME_FULL}")
+                   help="fewer samples and coarser grids: a preview, several times faster")
     p.add_argument("--only", default=None, metavar="FIGS",
                    help=f"comma-separated subset, e.g. fig1,fig3 (default: all of "
                         f"{', '.join(ALL_FIGURES)})")

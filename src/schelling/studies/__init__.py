@@ -303,6 +303,7 @@ def _ac_run(*, quick: bool, out: Any, workers: int | None, progress: bool | None
         return compute(tmp, quick=quick, workers=workers, progress=progress)
 
 
+#: The studies by name (``schelling study list``): each a :class:`Study`.
 STUDIES: dict[str, Study] = {s.name: s for s in (
     Study("finite-cities", "Finite cities of Model A near the jamming point",
           _fc_grid, _fc_analyse, _fc_run),
