@@ -131,3 +131,47 @@ def test_a_stale_region_is_caught(tmp_path):
     assert generated.regions(text) == [("x", "old\n")]
     with pytest.raises(KeyError):
         generated.regenerate(text)
+
+
+# ---- the jamming point of K = 9, T = 3 ------------------------------------------------------
+#: A decimal with at least 7 digits after the point, as the pages write rho_c.
+_RHO = re.compile(r"(?<![\d.])0\.0796\d{3,}")
+
+
+def _rho_c_sources() -> list[tuple[str, float, float]]:
+    """(name, value, uncertainty) of every rho_c(9, 3) the shipped full report measured."""
+    import json
+
+    report = json.loads((ROOT / "docs/data/report.json").read_text(encoding="utf-8"))
+    return [(r["key"], r["ours_value"], r["ours_uncertainty"] or 0.0) for r in report["rows"]
+            if r["key"] in ("rho_c", "rho_c_eigen", "rho_c_euler")]
+
+
+def quoted_rho_c_mismatches(text: str, sources: list[tuple[str, float, float]]) -> list[str]:
+    """Numbers within 1e-6 of the converged rho_c (a quoted rho_c of K = 9, T = 3, or its
+    Euler value at dt = 0.01) that no source supports to the digits printed: |x - v| must be
+    at most half a unit of the last printed digit, plus the source's uncertainty, plus 5e-9
+    (the half width of a 1e-8 bracket, the loosest the pages quote)."""
+    converged = next(v for k, v, _ in sources if k == "rho_c")
+    bad = []
+    for number, line in prose_lines(text):
+        for m in _RHO.finditer(line):
+            x = float(m.group(0))
+            if abs(x - converged) > 1e-6:
+                continue  # another K, T, rule or Euler step
+            half = 0.5 * 10.0 ** -(len(m.group(0)) - 2)
+            if not any(abs(x - v) <= half + u + 5e-9 for _, v, u in sources):
+                bad.append(f"{number}: {m.group(0)}")
+    return bad
+
+
+def test_the_rho_c_check_can_fail():
+    sources = [("rho_c", 0.0796144845, 5e-10), ("rho_c_euler", 0.0796152596, 5e-8)]
+    assert not quoted_rho_c_mismatches("rho_c = 0.0796144847 and 0.0796153\n", sources)
+    assert quoted_rho_c_mismatches("rho_c = 0.0796146000\n", sources)
+
+
+@pytest.mark.parametrize("page", PAGES, ids=lambda p: str(p.relative_to(ROOT)))
+def test_every_quoted_rho_c_agrees_with_the_shipped_report(page):
+    bad = quoted_rho_c_mismatches(page.read_text(encoding="utf-8"), _rho_c_sources())
+    assert not bad, f"{page.relative_to(ROOT)} quotes a rho_c(9, 3) the report does not: {bad}"
