@@ -54,6 +54,7 @@ SOURCES: dict[str, str] = {
     "finite-cities.activation": "schelling.studies.activation:page_table",
     "lattice.jamming-setups": "schelling.studies.lattice_jamming:setups_table",
     "report.summary": "schelling.report.pages:summary_table",
+    "sweep.kinds": "schelling.studies.kinds:page_table",
     "report.fig3-exponent": "schelling.report.pages:fig3_exponent",
     "lattice-phases.gauvin-destination": "schelling.studies.gauvin_destination:page_tables",
     "lattice-phases.t-s": "schelling.studies.gauvin_destination:t_s_table",

@@ -169,3 +169,20 @@ def register() -> None:
 
 
 register()
+
+
+def page_table(root: object = None) -> str:
+    """Every registered sweep kind (the models' and the studies'), its parameters and what
+    one task does, as the sweeps page shows it (made from the registry, so it lists them all)."""
+    from ..sweep.tasks import REQUIRED, get_kind
+
+    rows = ["| kind | what one task does | its parameters (required in bold) |", "|---|---|---|"]
+    for name in sorted(kinds()):
+        if name.startswith("test."):
+            continue
+        kind = get_kind(name)
+        params = kind.params
+        names = ", ".join(f"**{p.name}**" if p.default is REQUIRED else p.name
+                          for p in params) if params is not None else "any"
+        rows.append(f"| `{name}` | {kind.description.replace('|', chr(92) + '|')} | {names} |")
+    return "\n".join(rows) + "\n"
