@@ -928,6 +928,18 @@ def simulate(
         per state, unjamming time per replicate, and summaries (``x_mean``, ``x_sem``,
         ``jammed_fraction``); provenance in the attrs.
     """
+    return _simulate(model, N=N, rho=rho, t_max=t_max, replicates=replicates, seed=seed,
+                     engine=engine, record_every=record_every, t_eval=t_eval, initial=initial,
+                     replicate_ids=replicate_ids, jam_threshold=jam_threshold,
+                     record_counts=record_counts, progress=progress)
+
+
+def _simulate(model: WellMixed, *, N: int, rho: float | None, t_max: float,
+              replicates: int | None, seed: SeedLike, engine: Engine,
+              record_every: float | None, t_eval: Any, initial: Any,
+              replicate_ids: Sequence[int] | None, jam_threshold: float,
+              record_counts: bool, progress: bool | None) -> WellMixedEnsemble:
+    """The body of :func:`simulate`: check, run every replicate, build the ensemble."""
     if not isinstance(model, WellMixed):
         raise SchellingError(f"model must be a WellMixed(K, T) or WellMixed(K, rule=...); got "
                              f"{model!r}")
@@ -946,6 +958,38 @@ def simulate(
     used_seed = resolve_seed(seed)
     statics = _Statics(model, N * K)
 
+    counts_out, unjam, moves, pairs_share, switches = _run_replicates(
+        model, ids, N=N, counts0=counts0, n_A=n_A, n_B=n_B, rec_steps=rec_steps,
+        S_end=S_end, used_seed=used_seed, statics=statics, engine=engine,
+        jam_threshold=jam_threshold, progress=progress)
+
+    coords, data = _ensemble_data(model, N, ids, t, counts_out, unjam, moves, record_counts)
+    auto: dict[str, Any] = {}
+    if engine == "auto":
+        data["pairs_time_fraction"] = (("replicate",), pairs_share)
+        data["engine_switches"] = (("replicate",), switches)
+        auto = {"auto_pairs_time_fraction": float(pairs_share.mean()),
+                "auto_rejection_free_time_fraction": float(1.0 - pairs_share.mean()),
+                "auto_engine_switches": int(switches.sum()),
+                "auto_rule": _auto_rule()}
+    parameters = {"K": K, "T": model.T, "N": N, "rho": rho, "t_max": t_max,
+                  "initial": "given" if counts0 is not None else "random",
+                  "jam_threshold": jam_threshold}
+    attrs = provenance(model="WellMixed", parameters=parameters, seed=used_seed, engine=engine,
+                       N=N, K=K, T=model.T, t_max=t_max, n_A=n_A, n_B=n_B,
+                       rho_effective=rho_eff, jam_threshold=jam_threshold,
+                       initial_counts=None if counts0 is None else counts0.tolist(),
+                       time_unit="N steps; the state at t is the state after floor(t N) steps",
+                       **auto, **model.rule_provenance)
+    return WellMixedEnsemble(deferred=_Deferred(data, coords, attrs))
+
+
+def _run_replicates(model: WellMixed, ids: Sequence[int], *, N: int, counts0: np.ndarray | None,
+                    n_A: int, n_B: int, rec_steps: np.ndarray, S_end: int, used_seed: Any,
+                    statics: _Statics, engine: Engine, jam_threshold: float,
+                    progress: bool | None) -> tuple[np.ndarray, ...]:
+    """Run every replicate ``ids[j]`` on its own stream ``replicate_rng(used_seed, ids[j])``."""
+    K = model.K
     n_rep = len(ids)
     counts_out = np.zeros((n_rep, len(rec_steps), model.n_states), dtype=np.int64)
     unjam = np.full(n_rep, np.nan)
@@ -979,7 +1023,13 @@ def simulate(
             counts_out[j] = run.counts
             unjam[j] = run.unjam_step / N if run.unjam_step >= 0 else np.nan
             moves[j] = run.moves
+    return counts_out, unjam, moves, pairs_share, switches
 
+
+def _ensemble_data(model: WellMixed, N: int, ids: Sequence[int], t: np.ndarray,
+                   counts_out: np.ndarray, unjam: np.ndarray, moves: np.ndarray,
+                   record_counts: bool) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The coordinates and data variables of a :class:`WellMixedEnsemble`."""
     x = np.asarray(interface_density(model, counts_out[:, :-1, :] / N))
     st = model.states
     coords = {"replicate": np.array(ids, dtype=np.int64), "t": t,
@@ -994,21 +1044,4 @@ def simulate(
     }
     if record_counts:
         data["counts"] = (("replicate", "t", "state"), counts_out[:, :-1, :])
-    auto: dict[str, Any] = {}
-    if engine == "auto":
-        data["pairs_time_fraction"] = (("replicate",), pairs_share)
-        data["engine_switches"] = (("replicate",), switches)
-        auto = {"auto_pairs_time_fraction": float(pairs_share.mean()),
-                "auto_rejection_free_time_fraction": float(1.0 - pairs_share.mean()),
-                "auto_engine_switches": int(switches.sum()),
-                "auto_rule": _auto_rule()}
-    parameters = {"K": K, "T": model.T, "N": N, "rho": rho, "t_max": t_max,
-                  "initial": "given" if counts0 is not None else "random",
-                  "jam_threshold": jam_threshold}
-    attrs = provenance(model="WellMixed", parameters=parameters, seed=used_seed, engine=engine,
-                       N=N, K=K, T=model.T, t_max=t_max, n_A=n_A, n_B=n_B,
-                       rho_effective=rho_eff, jam_threshold=jam_threshold,
-                       initial_counts=None if counts0 is None else counts0.tolist(),
-                       time_unit="N steps; the state at t is the state after floor(t N) steps",
-                       **auto, **model.rule_provenance)
-    return WellMixedEnsemble(deferred=_Deferred(data, coords, attrs))
+    return coords, data
