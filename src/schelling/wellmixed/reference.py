@@ -117,36 +117,19 @@ def micro(model: WellMixedParams, occupancy: np.ndarray, rec_steps: np.ndarray,
                         final_counts=records[-1])
 
 
-def rejection_free(model: WellMixedParams, counts: np.ndarray, rec_steps: np.ndarray,
-                   rng: np.random.Generator, threshold: float) -> ReferenceRun:
-    """The rejection-free engine on the counts of patches per state, move by move.
-
-    The probability that one step moves an A agent from a patch in state s to a
-    different patch in state s' is ``n_s (n_s' - [s = s']) a_s v_s' P_A(s, s') / (NK)^2``
-    (B alike). Moves are proposed with the integer envelope ``o^_A(s) d^_A(s') / (Q_o
-    Q_d) >= P_A(s, s')`` (``o^ = ceil(o Q_o)``, ``d^ = ceil(d Q_d)``, the rule's origin and
-    destination factors or their envelopes; for the paper's rule ``o^ = 1``, ``d^ = [b_s'
-    < T]``, ``Q = 1``): between two proposals lie a geometric number of steps that
-    change nothing; a proposal is drawn in proportion to the envelope, and happens with
-    probability ``P Q_o Q_d / (o^ d^)`` (one more uniform only when that is strictly
-    between 0 and 1).
-    """
+def _envelope(model: WellMixedParams, n: list[int], NK: int) -> tuple:
+    """The envelope quanta and the per-state weights, draws and acceptances of
+    :func:`rejection_free` over the (live, mutated in place) counts ``n``."""
     from .stochastic import envelope_quantum
 
     st = model.states
     tab = model.tables
-    K = model.K
-    n = [int(c) for c in counts]
-    N = sum(n)
-    NK = N * K
-    w = patch_interface_weights(model)
 
     def is_binary(values) -> bool:
         return all(float(p) in (0.0, 1.0) for p in np.ravel(values))
 
     Q_o = 1 if is_binary(tab.origin) else envelope_quantum(NK)
     Q_d = 1 if is_binary(tab.destination) else envelope_quantum(NK)
-    kinds = (TYPE_A, TYPE_B)
 
     def c_of(kind: int) -> int:
         return 0 if kind == TYPE_A else 1
@@ -182,6 +165,32 @@ def rejection_free(model: WellMixedParams, counts: np.ndarray, rec_steps: np.nda
             if cumulative > r:
                 return s
         raise AssertionError("weights do not add up to total")
+
+    return Q_o, Q_d, agents, open_vacancies, happens, by_ab, by_ba, pick
+
+
+def rejection_free(model: WellMixedParams, counts: np.ndarray, rec_steps: np.ndarray,
+                   rng: np.random.Generator, threshold: float) -> ReferenceRun:
+    """The rejection-free engine on the counts of patches per state, move by move.
+
+    The probability that one step moves an A agent from a patch in state s to a
+    different patch in state s' is ``n_s (n_s' - [s = s']) a_s v_s' P_A(s, s') / (NK)^2``
+    (B alike). Moves are proposed with the integer envelope ``o^_A(s) d^_A(s') / (Q_o
+    Q_d) >= P_A(s, s')`` (``o^ = ceil(o Q_o)``, ``d^ = ceil(d Q_d)``, the rule's origin and
+    destination factors or their envelopes; for the paper's rule ``o^ = 1``, ``d^ = [b_s'
+    < T]``, ``Q = 1``): between two proposals lie a geometric number of steps that
+    change nothing; a proposal is drawn in proportion to the envelope, and happens with
+    probability ``P Q_o Q_d / (o^ d^)`` (one more uniform only when that is strictly
+    between 0 and 1).
+    """
+    st = model.states
+    K = model.K
+    n = [int(c) for c in counts]
+    N = sum(n)
+    NK = N * K
+    w = patch_interface_weights(model)
+    Q_o, Q_d, agents, open_vacancies, happens, by_ab, by_ba, pick = _envelope(model, n, NK)
+    kinds = (TYPE_A, TYPE_B)
 
     records = []
     x = float(np.dot(n, w))
