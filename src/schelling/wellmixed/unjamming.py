@@ -486,6 +486,70 @@ def _default_record_every(t_max: float) -> float:
     return t_max / 1000.0
 
 
+def _follow_grid(model: WellMixedParams, N: int, t_max: float, record_every: float | None,
+                 segment: float | None) -> tuple[np.ndarray, np.ndarray, float, np.ndarray]:
+    """:func:`follow_city`'s grid of record times, their steps, stretch length
+    and patch interface weights."""
+    dt = _default_record_every(t_max) if record_every is None else _check_positive(
+        "record_every", record_every)
+    if dt > t_max:
+        raise SchellingError(f"record_every must be at most t_max={t_max:g}; got "
+                             f"record_every={dt:g}")
+    n_rec = max(1, math.floor(t_max / dt * (1 + 1e-12)))
+    grid = dt * np.arange(n_rec + 1)
+    if grid[-1] < t_max * (1 - 1e-12):
+        grid = np.append(grid, t_max)
+    grid[-1] = min(grid[-1], t_max)
+    if not N * t_max < 2**62:  # checked before the cast below, which would wrap silently
+        raise SchellingError(f"following a city of N={N} patches to t_max={t_max:g}: "
+                             f"N * t_max = {N * t_max:.3g} steps do not fit in 64 bits")
+    step_of = np.floor(np.round(grid * N, 6)).astype(np.int64)  # the engine's floor(t N)
+    length = _segment_length(N, dt) if segment is None else max(
+        1, round(_check_positive("segment", segment) / dt)) * dt
+    weights = patch_interface_weights(model)
+    return grid, step_of, length, weights
+
+
+def _run_stretch(model: WellMixedParams, N: int, rho: float, seed: int, replicate: int,
+                 stretch: int, counts: np.ndarray | None, local_t: np.ndarray,
+                 local_t_max: float, criterion: UnjammingCriterion, engine: str) -> Any:
+    """Stretch ``stretch`` of :func:`follow_city`: the first from a random city, the others
+    from ``counts`` with their own seed."""
+    from .stochastic import simulate
+
+    common = {"t_max": local_t_max, "t_eval": local_t, "jam_threshold": criterion.lower,
+              "record_counts": True, "progress": False, "engine": engine}
+    if stretch == 0:
+        ens = simulate(model, N=N, rho=rho, seed=seed, replicate_ids=[replicate], **common)
+    else:
+        ens = simulate(model, N=N, rho=None, initial=counts,
+                       seed=_segment_seed(seed, replicate, stretch), **common)
+    return ens.to_xarray()
+
+
+def _city_fate(model: WellMixedParams, replicate: int, t_rec: list[np.ndarray],
+               x_rec: list[np.ndarray], tau: float, absorbed_at: float,
+               counts0: np.ndarray | None, rho_eff: float, moves: int, stretch: int,
+               criterion: UnjammingCriterion, predict: bool, predict_limit: float) -> CityFate:
+    """The :class:`CityFate` of :func:`follow_city` from its records."""
+    t_all = np.concatenate(t_rec)
+    x_all = np.concatenate(x_rec)
+    rejammed = _count_rearms(x_all, criterion)
+    above = t_all[(x_all > criterion.upper) & (t_all < tau)] if np.isfinite(tau) else t_all[:0]
+    leave = float(above.max()) if above.size else math.nan
+    absorbed = bool(np.isfinite(absorbed_at))
+    status: Status = "unjammed" if np.isfinite(tau) else ("absorbed" if absorbed else "jammed")
+    prediction = None
+    if predict:
+        prediction = predict_fate(model, counts0, criterion=criterion, t_limit=predict_limit)
+    return CityFate(
+        replicate=int(replicate), status=status, rho_effective=rho_eff, unjamming_time=tau,
+        leave_time=leave, absorbed=absorbed,
+        absorption_time=absorbed_at, t_end=float(t_all[-1]), x0=float(x_all[0]),
+        x_end=float(x_all[-1]), moves=moves, segments=stretch, rejammed=rejammed,
+        initial_counts=counts0, prediction=prediction)
+
+
 def follow_city(model: WellMixedParams, N: int, rho: float, t_max: float, *, seed: int,
                 replicate: int = 0, criterion: UnjammingCriterion = DEFAULT_CRITERION,
                 record_every: float | None = None, predict: bool = True,
@@ -505,25 +569,7 @@ def follow_city(model: WellMixedParams, N: int, rho: float, t_max: float, *, see
     law of the process. ``engine``: :func:`~schelling.wellmixed.stochastic.simulate`'s engine
     (every engine runs the same process, but each draws its own cities from one seed).
     """
-    from .stochastic import simulate
-
-    dt = _default_record_every(t_max) if record_every is None else _check_positive(
-        "record_every", record_every)
-    if dt > t_max:
-        raise SchellingError(f"record_every must be at most t_max={t_max:g}; got "
-                             f"record_every={dt:g}")
-    n_rec = max(1, math.floor(t_max / dt * (1 + 1e-12)))
-    grid = dt * np.arange(n_rec + 1)
-    if grid[-1] < t_max * (1 - 1e-12):
-        grid = np.append(grid, t_max)
-    grid[-1] = min(grid[-1], t_max)
-    if not N * t_max < 2**62:  # checked before the cast below, which would wrap silently
-        raise SchellingError(f"following a city of N={N} patches to t_max={t_max:g}: "
-                             f"N * t_max = {N * t_max:.3g} steps do not fit in 64 bits")
-    step_of = np.floor(np.round(grid * N, 6)).astype(np.int64)  # the engine's floor(t N)
-    length = _segment_length(N, dt) if segment is None else max(
-        1, round(_check_positive("segment", segment) / dt)) * dt
-    weights = patch_interface_weights(model)
+    grid, step_of, length, weights = _follow_grid(model, N, t_max, record_every, segment)
 
     t_rec: list[np.ndarray] = []
     x_rec: list[np.ndarray] = []
@@ -543,14 +589,8 @@ def follow_city(model: WellMixedParams, N: int, rho: float, t_max: float, *, see
         s0 = int(step_of[start])
         local_t = (step_of[start:stop + 1] - s0) / N
         local_t_max = float(local_t[-1])
-        common = {"t_max": local_t_max, "t_eval": local_t, "jam_threshold": criterion.lower,
-                  "record_counts": True, "progress": False, "engine": engine}
-        if stretch == 0:
-            ens = simulate(model, N=N, rho=rho, seed=seed, replicate_ids=[replicate], **common)
-        else:
-            ens = simulate(model, N=N, rho=None, initial=counts,
-                           seed=_segment_seed(seed, replicate, stretch), **common)
-        ds = ens.to_xarray()
+        ds = _run_stretch(model, N, rho, seed, replicate, stretch, counts, local_t,
+                          local_t_max, criterion, engine)
         rec_counts = ds["counts"].values[0]
         if stretch == 0:
             counts0 = rec_counts[0].copy()
@@ -580,23 +620,8 @@ def follow_city(model: WellMixedParams, N: int, rho: float, t_max: float, *, see
             break
         start = stop
 
-    t_all = np.concatenate(t_rec)
-    x_all = np.concatenate(x_rec)
-    rejammed = _count_rearms(x_all, criterion)
-    above = t_all[(x_all > criterion.upper) & (t_all < tau)] if np.isfinite(tau) else t_all[:0]
-    leave = float(above.max()) if above.size else math.nan
-    absorbed = bool(np.isfinite(absorbed_at))
-    status: Status = "unjammed" if np.isfinite(tau) else ("absorbed" if absorbed else "jammed")
-    prediction = None
-    if predict:
-        prediction = predict_fate(model, counts0, criterion=criterion, t_limit=predict_limit)
-    return CityFate(
-        replicate=int(replicate), status=status, rho_effective=rho_eff, unjamming_time=tau,
-        leave_time=leave, absorbed=absorbed,
-        absorption_time=absorbed_at, t_end=float(t_all[-1]), x0=float(x_all[0]),
-        x_end=float(x_all[-1]), moves=moves, segments=stretch, rejammed=rejammed,
-        initial_counts=counts0, prediction=prediction)
-
+    return _city_fate(model, replicate, t_rec, x_rec, tau, absorbed_at, counts0, rho_eff,
+                      moves, stretch, criterion, predict, predict_limit)
 
 def fate_scalars(fate: CityFate) -> dict[str, Any]:
     """One city's fate as flat scalars (a row of a sweep's table; ``fate`` is its status)."""
