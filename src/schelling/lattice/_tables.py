@@ -207,9 +207,8 @@ def _contentment(rule: _rules.Rule, n: int) -> tuple[np.ndarray, bool]:
     return out, True
 
 
-@lru_cache(maxsize=128)
-def kernel_tables(rule: _rules.Rule, n: int) -> KernelTables:
-    """The kernel tables of ``rule`` on a lattice with ``n`` neighbours (cached)."""
+def _rule_grids(rule: _rules.Rule, n: int) -> tuple:
+    """The rule's origin, destination and pair tables over ``n`` neighbours, with its flags."""
     n_comp = (n + 1) * (n + 2) // 2
     if n_comp <= MAX_PAIR_COMPOSITIONS:
         st = rule.neighbourhood_tables(n)
@@ -231,6 +230,13 @@ def kernel_tables(rule: _rules.Rule, n: int) -> KernelTables:
             f"{rule} does not factorise into origin times destination: on the lattice it needs "
             f"a table over pairs of neighbourhoods, too large for {n} neighbours (at most 50: "
             f"a smaller radius)")
+    return (origin, destination, pair, index, factorised, uses_like, binary, can_refuse,
+            origin_one)
+
+
+def _state_space(n: int) -> tuple:
+    """The site states ``3 k + type`` over the compositions k = (n_A, n_B), and the state
+    each one becomes when a neighbour arrives or leaves."""
     # the states: 3 k + type over the compositions k = (n_A, n_B)
     counts = np.array([(a, b) for a in range(n + 1) for b in range(n + 1 - a)], dtype=np.int64)
     kidx = -np.ones((n + 1, n + 1), dtype=np.int64)
@@ -245,6 +251,15 @@ def kernel_tables(rule: _rules.Rule, n: int) -> KernelTables:
         a2, b2 = nA + da, nB + db
         ok = (a2 >= 0) & (b2 >= 0) & (a2 + b2 <= n)
         nxt[d] = np.where(ok, 3 * kidx[np.clip(a2, 0, n), np.clip(b2, 0, n)] + t, state)
+    return kidx, n_states, t, nA, nB, nxt
+
+
+@lru_cache(maxsize=128)
+def kernel_tables(rule: _rules.Rule, n: int) -> KernelTables:
+    """The kernel tables of ``rule`` on a lattice with ``n`` neighbours (cached)."""
+    (origin, destination, pair, index, factorised, uses_like, binary, can_refuse,
+     origin_one) = _rule_grids(rule, n)
+    kidx, n_states, t, nA, nB, nxt = _state_space(n)
     isA, isB, vac = t == 1, t == 2, t == 0
     # (like, unlike) of an agent's state, as origin; of a vacancy, for a mover of type c
     like_o = np.where(isA, nA, nB)
