@@ -90,6 +90,45 @@ def _versions() -> dict[str, str]:
             "dask": dask}
 
 
+def _task_table(rows: list[dict[str, Any]], axes: list[str], spec: Any) -> pd.DataFrame:
+    """One row per task of :func:`build`, with the columns even when no task has run."""
+    table = pd.DataFrame(rows)
+    if table.empty:
+        table = pd.DataFrame(columns=[*axes, "replicate", "seed", "status", "error",
+                                      "elapsed", "task_id"])
+    if not spec.stochastic:
+        table = table.drop(columns=["seed"])
+    else:
+        table["seed"] = table["seed"].astype("uint64")
+    return table
+
+
+def _provenance(meta: dict[str, Any], spec: Any, versions: set[str], n_done: int,
+                n_failed: int) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The provenance record and the Dataset's attrs of :func:`build`."""
+    prov = {
+        "schelling_version": _versions()["schelling"],
+        "task_versions": sorted(versions),
+        "versions": _versions(),
+        "collected": datetime.now(UTC).isoformat(timespec="seconds"),
+        "sweep": meta["spec"],
+        "sweep_file": meta.get("source_path"),
+        "sweep_file_text": meta.get("source"),
+        "created": meta.get("created"),
+        "sweep_seed": spec.seed,
+        "seed_rule": meta.get("seed_rule"),
+        "total": spec.n_tasks, "done": n_done, "failed": n_failed,
+    }
+    attrs = result_provenance(
+        model=spec.kind, parameters=spec.fixed, seed=spec.seed if spec.stochastic else None,
+        engine="sweep", grid=spec.grid, replicates=spec.replicates,
+        seed_rule=meta.get("seed_rule", ""), sweep=meta["spec"],
+        sweep_file_text=meta.get("source") or "", tasks_done=n_done, tasks_failed=n_failed,
+        tasks_total=spec.n_tasks,
+    )
+    return prov, attrs
+
+
 def build(directory: str | os.PathLike[str]) -> tuple[pd.DataFrame, xr.Dataset, dict[str, Any]]:
     """Read a sweep folder into (table, Dataset, provenance) without writing anything."""
     store = SweepStore(directory)
@@ -147,14 +186,7 @@ def build(directory: str | os.PathLike[str]) -> tuple[pd.DataFrame, xr.Dataset, 
         row["task_id"] = task["task_id"]
         rows.append(row)
 
-    table = pd.DataFrame(rows)
-    if table.empty:
-        table = pd.DataFrame(columns=[*axes, "replicate", "seed", "status", "error",
-                                      "elapsed", "task_id"])
-    if not spec.stochastic:
-        table = table.drop(columns=["seed"])
-    else:
-        table["seed"] = table["seed"].astype("uint64")
+    table = _task_table(rows, axes, spec)
 
     dims = [*axes, "replicate"]
     coords: dict[str, Any] = {k: np.asarray(v) for k, v in spec.grid.items()}
@@ -168,26 +200,7 @@ def build(directory: str | os.PathLike[str]) -> tuple[pd.DataFrame, xr.Dataset, 
         data_vars[k] = (dims, v.astype(str))
     data_vars["status"] = (dims, status.astype(str))
 
-    prov = {
-        "schelling_version": _versions()["schelling"],
-        "task_versions": sorted(versions),
-        "versions": _versions(),
-        "collected": datetime.now(UTC).isoformat(timespec="seconds"),
-        "sweep": meta["spec"],
-        "sweep_file": meta.get("source_path"),
-        "sweep_file_text": meta.get("source"),
-        "created": meta.get("created"),
-        "sweep_seed": spec.seed,
-        "seed_rule": meta.get("seed_rule"),
-        "total": spec.n_tasks, "done": n_done, "failed": n_failed,
-    }
-    attrs = result_provenance(
-        model=spec.kind, parameters=spec.fixed, seed=spec.seed if spec.stochastic else None,
-        engine="sweep", grid=spec.grid, replicates=spec.replicates,
-        seed_rule=meta.get("seed_rule", ""), sweep=meta["spec"],
-        sweep_file_text=meta.get("source") or "", tasks_done=n_done, tasks_failed=n_failed,
-        tasks_total=spec.n_tasks,
-    )
+    prov, attrs = _provenance(meta, spec, versions, n_done, n_failed)
     ds = xr.Dataset(data_vars, coords=coords, attrs=attrs)
     return table, ds, prov
 
