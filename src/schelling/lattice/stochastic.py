@@ -634,6 +634,34 @@ def _replicate_ids(replicates: int | None, replicate_ids: Sequence[int] | None,
     return np.arange(first_replicate, first_replicate + n, dtype=np.int64)
 
 
+def _ensemble_data(runs: list[_Record], sched: _Schedule, keep_final: bool) -> dict[str, Any]:
+    """The data variables of :func:`simulate`'s :class:`LatticeEnsemble`, from its records."""
+    dims = ("replicate", "t")
+    data: dict[str, Any] = {
+        "x": (dims, np.stack([r.x for r in runs]),
+              {"long_name": "interface density (fraction of unlike occupied neighbour pairs)"}),
+        "s": (dims, np.stack([r.s for r in runs]),
+              {"long_name": "segregation coefficient 2 sum n_c^2 / N_agents^2 (NaN where not "
+                            "computed: see s_every)"}),
+        "unhappy": (dims, np.stack([r.unhappy for r in runs]),
+                    {"long_name": "fraction of agents unsatisfied"}),
+        "accepted": (dims, np.stack([r.accepted for r in runs]),
+                     {"long_name": "fraction of steps since the previous record that moved"}),
+        "frozen": (("replicate",), np.array([r.frozen for r in runs], dtype=bool)),
+        "t_frozen": (("replicate",), np.array([r.t_frozen for r in runs], dtype=float)),
+    }
+    if keep_final:
+        data["final"] = (("replicate", "row", "col"), np.stack([r.final for r in runs]))
+    data["w_A"] = (dims, np.stack([r.w_A for r in runs]),
+                   {"long_name": "fraction of sites that are vacancies acceptable to A"})
+    data["w_B"] = (dims, np.stack([r.w_B for r in runs]),
+                   {"long_name": "fraction of sites that are vacancies acceptable to B"})
+    if sched.snapshot_t.size:
+        data["snapshot"] = (("replicate", "snapshot_time", "row", "col"),
+                            np.stack([r.snapshots for r in runs]))
+    return data
+
+
 def simulate(
     lattice: LatticeParams,
     rho: float,
@@ -686,29 +714,7 @@ def simulate(
             engine.start(rho, seed_used, int(rep))
             runs.append(record_replicate(engine, sched, tick=b.update))
 
-    dims = ("replicate", "t")
-    data: dict[str, Any] = {
-        "x": (dims, np.stack([r.x for r in runs]),
-              {"long_name": "interface density (fraction of unlike occupied neighbour pairs)"}),
-        "s": (dims, np.stack([r.s for r in runs]),
-              {"long_name": "segregation coefficient 2 sum n_c^2 / N_agents^2 (NaN where not "
-                            "computed: see s_every)"}),
-        "unhappy": (dims, np.stack([r.unhappy for r in runs]),
-                    {"long_name": "fraction of agents unsatisfied"}),
-        "accepted": (dims, np.stack([r.accepted for r in runs]),
-                     {"long_name": "fraction of steps since the previous record that moved"}),
-        "frozen": (("replicate",), np.array([r.frozen for r in runs], dtype=bool)),
-        "t_frozen": (("replicate",), np.array([r.t_frozen for r in runs], dtype=float)),
-    }
-    if keep_final:
-        data["final"] = (("replicate", "row", "col"), np.stack([r.final for r in runs]))
-    data["w_A"] = (dims, np.stack([r.w_A for r in runs]),
-                   {"long_name": "fraction of sites that are vacancies acceptable to A"})
-    data["w_B"] = (dims, np.stack([r.w_B for r in runs]),
-                   {"long_name": "fraction of sites that are vacancies acceptable to B"})
-    if sched.snapshot_t.size:
-        data["snapshot"] = (("replicate", "snapshot_time", "row", "col"),
-                            np.stack([r.snapshots for r in runs]))
+    data = _ensemble_data(runs, sched, keep_final)
     coords: dict[str, Any] = {"replicate": reps, "t": sched.t}
     if sched.snapshot_t.size:
         coords["snapshot_time"] = sched.snapshot_t
