@@ -978,6 +978,27 @@ def _trajectory(model: WellMixed, rho: float, F0: np.ndarray, run: _Integrator, 
     )
 
 
+def _integrate(model: WellMixed, rho: float, t_max: float | None, t_eval: np.ndarray | None,
+               method: Method, dt: float, initial: str | np.ndarray, rtol: float, atol: float,
+               stop_when_settled: bool | None, t_limit: float, record: bool,
+               symmetric: bool | None, progress: bool | None, stop_when_segregated: bool,
+               settling: SettlingCriterion | None) -> Trajectory:
+    """The body of :func:`integrate`: check, start the integrator, march, collect."""
+    rho = check_rho(rho)
+    F0 = initial_state(model, rho, initial)
+    _check_integrator(method, dt, rtol, atol, t_max)
+    settling = _check_settling(settling)
+    if stop_when_settled is None:
+        stop_when_settled = t_max is None
+    horizon = float(t_limit if t_max is None else t_max)
+    times = _record_times(t_eval, horizon, record)
+    run = _Integrator.start(model, F0, _use_mirror(model, F0, symmetric), method, dt, rtol,
+                            atol)
+    rec = _march(model, run, times, horizon, stop_when_settled, progress,
+                 desc=f"eq. (2) rho={rho:g}", early=stop_when_segregated, criterion=settling)
+    return _trajectory(model, rho, F0, run, rec, settling)
+
+
 def integrate(
     model: WellMixed,
     rho: float,
@@ -1055,16 +1076,6 @@ def integrate(
     temperatures the city then stays near the threshold rule's jammed state, thawing at a
     rate the bound does not resolve: "mixed" means no change faster than 1e-13 per unit time.
     """
-    rho = check_rho(rho)
-    F0 = initial_state(model, rho, initial)
-    _check_integrator(method, dt, rtol, atol, t_max)
-    settling = _check_settling(settling)
-    if stop_when_settled is None:
-        stop_when_settled = t_max is None
-    horizon = float(t_limit if t_max is None else t_max)
-    times = _record_times(t_eval, horizon, record)
-    run = _Integrator.start(model, F0, _use_mirror(model, F0, symmetric), method, dt, rtol,
-                            atol)
-    rec = _march(model, run, times, horizon, stop_when_settled, progress,
-                 desc=f"eq. (2) rho={rho:g}", early=stop_when_segregated, criterion=settling)
-    return _trajectory(model, rho, F0, run, rec, settling)
+    return _integrate(model, rho, t_max, t_eval, method, dt, initial, rtol, atol,
+                      stop_when_settled, t_limit, record, symmetric, progress,
+                      stop_when_segregated, settling)
