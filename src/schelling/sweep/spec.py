@@ -168,6 +168,47 @@ def task_id(kind: str, params: Mapping[str, Any], replicate: int) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:20]
 
 
+def _check_tables(data: Mapping[str, Any]) -> None:
+    """The top-level tables of a sweep: only known ones, each a table."""
+    for key in data:
+        if key not in TABLES:
+            if key in SWEEP_KEYS:
+                raise SchellingError(f"{key!r} belongs in the [sweep] table")
+            raise _unknown("table", key, TABLES)
+    for table in TABLES:
+        if table in data and not isinstance(data[table], Mapping):
+            raise SchellingError(f"{table!r} must be a table ([{table}])")
+
+
+def _parameters(kind: TaskKind, data: Mapping[str, Any]
+                ) -> tuple[dict[str, Any], dict[str, list[Any]]]:
+    """The [fixed] and [grid] parameters of a sweep, coerced and checked against ``kind``."""
+    fixed_raw = dict(data.get("fixed", {}))
+    grid_raw = dict(data.get("grid", {}))
+    both = sorted(set(fixed_raw) & set(grid_raw))
+    if both:
+        raise SchellingError(f"parameter {both[0]!r} is in both [fixed] and [grid]: "
+                             "keep it in one")
+    fixed = {k: _coerce(kind, "fixed", k, v) for k, v in fixed_raw.items()}
+    grid = {}
+    for k, v in grid_raw.items():
+        values = [_coerce(kind, "grid", k, x) for x in _grid_values(k, v)]
+        seen = set()
+        for x in values:
+            if x in seen:
+                raise SchellingError(f"[grid] {k}: the value {x!r} appears twice")
+            seen.add(x)
+        grid[k] = values
+    declared = kind.params
+    if declared is not None:
+        missing = [k for k, p in declared.items()
+                   if p.default is REQUIRED and k not in fixed and k not in grid]
+        if missing:
+            raise SchellingError(f"kind {kind.name!r} needs parameter {missing[0]!r}: "
+                                 "put it in [fixed] or [grid]")
+    return fixed, grid
+
+
 @dataclass(frozen=True)
 class SweepSpec:
     """A validated sweep: kind, fixed parameters, grid axes, replicates, seed, what to record.
@@ -202,14 +243,7 @@ class SweepSpec:
         >>> next(spec.with_seed(1).tasks())["params"]
         {'N': 1000, 't_max': 100.0, 'rho': 0.07}
         """
-        for key in data:
-            if key not in TABLES:
-                if key in SWEEP_KEYS:
-                    raise SchellingError(f"{key!r} belongs in the [sweep] table")
-                raise _unknown("table", key, TABLES)
-        for table in TABLES:
-            if table in data and not isinstance(data[table], Mapping):
-                raise SchellingError(f"{table!r} must be a table ([{table}])")
+        _check_tables(data)
         sweep = dict(data.get("sweep", {}))
         for key in sweep:
             if key not in SWEEP_KEYS:
@@ -247,29 +281,7 @@ class SweepSpec:
             if not isinstance(sweep.get(key, ""), str):
                 raise SchellingError(f"[sweep] {key} must be a string")
 
-        fixed_raw = dict(data.get("fixed", {}))
-        grid_raw = dict(data.get("grid", {}))
-        both = sorted(set(fixed_raw) & set(grid_raw))
-        if both:
-            raise SchellingError(f"parameter {both[0]!r} is in both [fixed] and [grid]: "
-                                 "keep it in one")
-        fixed = {k: _coerce(kind, "fixed", k, v) for k, v in fixed_raw.items()}
-        grid = {}
-        for k, v in grid_raw.items():
-            values = [_coerce(kind, "grid", k, x) for x in _grid_values(k, v)]
-            seen = set()
-            for x in values:
-                if x in seen:
-                    raise SchellingError(f"[grid] {k}: the value {x!r} appears twice")
-                seen.add(x)
-            grid[k] = values
-        declared = kind.params
-        if declared is not None:
-            missing = [k for k, p in declared.items()
-                       if p.default is REQUIRED and k not in fixed and k not in grid]
-            if missing:
-                raise SchellingError(f"kind {kind.name!r} needs parameter {missing[0]!r}: "
-                                     "put it in [fixed] or [grid]")
+        fixed, grid = _parameters(kind, data)
         spec = cls(kind=kind.name, fixed=fixed, grid=grid, replicates=replicates, seed=seed,
                    record=record, times=times, name=sweep.get("name", ""),
                    description=sweep.get("description", ""), source=source,
