@@ -17,7 +17,9 @@ import math
 from typing import Any
 
 from ..errors import SchellingError
-from ._common import Parsers, positive_int, seed_arg
+from ..lattice import params as lattice_params
+from ..params import RUN
+from ._common import Parsers, positive_int
 
 
 def _gauvin(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
@@ -161,12 +163,14 @@ def register(parsers: Parsers) -> None:
                    help="sweep folder (default lattice-phases-RULE[-quick]); rerun to resume")
     p.add_argument("--workers", type=positive_int, default=None,
                    help="worker processes (default: every core)")
-    p.add_argument("--seed", type=seed_arg, default=2009, help="sweep seed (default 2009)")
-    p.add_argument("--L", type=int, default=None,
-                   help="lattice side (gauvin: default 50, quick 30; twin: one L only)")
-    p.add_argument("--replicates", type=positive_int, default=None, help="runs per point")
-    p.add_argument("--boundary", choices=["periodic", "free"], default=None,
-                   help="edges (gauvin: default free, theirs; twin: both)")
+    # the lattice's and the runs' own declarations, with the study's defaults
+    RUN.add_arguments(p, "seed", "replicates", seed={"default": 2009, "help": "sweep seed (default 2009)"},
+                      replicates={"default": None, "help": "runs per point"})
+    lattice_params.PARAMS.add_arguments(
+        p, "L", "boundary",
+        L={"default": None, "required": False,
+           "help": "lattice side (gauvin: default 50, quick 30; twin: one L only)"},
+        boundary={"default": None, "help": "edges (gauvin: default free, theirs; twin: both)"})
     p.add_argument("--figure", default=None, help="also draw the figure to this PNG file")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                    help="progress bar (default: when stderr is a terminal)")
