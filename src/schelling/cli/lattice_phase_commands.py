@@ -164,7 +164,8 @@ def register(parsers: Parsers) -> None:
     p.add_argument("--workers", type=positive_int, default=None,
                    help="worker processes (default: every core)")
     # the lattice's and the runs' own declarations, with the study's defaults
-    RUN.add_arguments(p, "seed", "replicates", seed={"default": 2009, "help": "sweep seed (default 2009)"},
+    RUN.add_arguments(p, "seed", "replicates",
+                      seed={"default": 2009, "help": "sweep seed (default 2009)"},
                       replicates={"default": None, "help": "runs per point"})
     lattice_params.PARAMS.add_arguments(
         p, "L", "boundary",
