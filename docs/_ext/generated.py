@@ -58,6 +58,9 @@ SOURCES: dict[str, str] = {
     "report.fig3-exponent": "schelling.report.pages:fig3_exponent",
     "lattice-phases.gauvin-destination": "schelling.studies.gauvin_destination:page_tables",
     "lattice-phases.t-s": "schelling.studies.gauvin_destination:t_s_table",
+    "patch-patterns.rates": "schelling.studies.patch_patterns:rates_table",
+    "patch-patterns.order": "schelling.studies.patch_patterns:order_table",
+    "patch-patterns.chicago": "schelling.studies.patch_patterns:chicago_table",
 }
 
 

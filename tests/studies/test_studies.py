@@ -16,7 +16,7 @@ from schelling.sweep import SweepSpec, run
 from schelling.sweep.tasks import kinds
 
 NAMES = ("finite-cities", "lattice-phases-gauvin", "lattice-jamming", "rule-variants",
-         "phase-diagram", "activation")
+         "phase-diagram", "activation", "patch-patterns")
 
 
 def test_the_studies_are_named():

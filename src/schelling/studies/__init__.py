@@ -6,7 +6,9 @@ analysis that turns the stored results into tables. The figures only draw them.
 - :mod:`.lattice_phases`: the lattice phase diagrams of Gauvin et al.;
 - :mod:`.lattice_jamming`: where the twin lattice jams, and on other neighbourhood graphs;
 - :mod:`.phase_diagram`: rho_c(K, T) of Model A's mean field;
-- :mod:`.rule_variants`: Model A under other move rules.
+- :mod:`.rule_variants`: Model A under other move rules;
+- :mod:`.activation`: below rho_c, how the chance to unjam falls with N;
+- :mod:`.patch_patterns`: Model B's patterns on tori and on Chicago's map.
 
 Importing this package registers the sweep kinds the studies' tasks run (:mod:`.kinds`).
 :data:`STUDIES` names them for a command: each entry has ``name``, ``title``, ``grid(quick)``
@@ -303,6 +305,28 @@ def _ac_run(*, quick: bool, out: Any, workers: int | None, progress: bool | None
         return compute(tmp, quick=quick, workers=workers, progress=progress)
 
 
+# ---- patterns of Model B on graphs of patches -------------------------------------------------
+
+
+def _pp_grid(quick: bool) -> list[Any]:
+    from .patch_patterns import sweep_specs
+
+    return sweep_specs(quick)
+
+
+def _pp_analyse(summary: Any) -> dict[str, Table]:
+    from .patch_patterns import tables
+
+    return {name: [{k: _clean(v) for k, v in r.items()} for r in rows]
+            for name, rows in tables(summary).items()}
+
+
+def _pp_run(*, quick: bool, out: Any, workers: int | None, progress: bool | None) -> Any:
+    from .patch_patterns import compute
+
+    return compute(quick=quick, out=out, workers=workers, progress=progress)
+
+
 #: The studies by name (``schelling study list``): each a :class:`Study`.
 STUDIES: dict[str, Study] = {s.name: s for s in (
     Study("finite-cities", "Finite cities of Model A near the jamming point",
@@ -317,6 +341,8 @@ STUDIES: dict[str, Study] = {s.name: s for s in (
           _pd_grid, _pd_analyse, _pd_run),
     Study("activation", "Below rho_c: how P_unjam falls with N (activation or Gaussian tail)",
           _ac_grid, _ac_analyse, _ac_run),
+    Study("patch-patterns", "Model B's patterns on tori and on Chicago's map (Fig. 4's parameters)",
+          _pp_grid, _pp_analyse, _pp_run),
 )}
 
 __all__ = ["STUDIES", "Study", "SweepTables"]

@@ -9,7 +9,10 @@
   :func:`schelling.studies.lattice_jamming.graph_run` (where the lattice jams);
 - ``wellmixed.jamming_point``: rho_c of eq. (2) at one (K, T) and rule, by bisection,
   :func:`schelling.wellmixed.jamming.jamming_point` (the (K, T) phase diagram, the rule
-  variants).
+  variants);
+- ``patches.simulate``: one exact run of Model B on a graph from the base state, its growth
+  rate against the linear theory and, on a square torus, its pattern,
+  :func:`schelling.studies.patch_patterns.run_one` (the patch-patterns study).
 
 Each task records the name of this module, so that a worker process imports it (and with it
 these kinds) before it runs one (:func:`schelling.sweep.tasks.load_kind_module`).
@@ -131,6 +134,22 @@ def _jamming_point_params() -> Parameters:
                       *R.select("phi", "push", "temperature"), P["tol"].replace(default=1e-6))
 
 
+# ---- Model B on a graph of patches --------------------------------------------------------
+
+
+def patches_simulate(params: dict[str, Any], seed: int | None) -> dict[str, Any]:
+    """One exact run of Model B from the base state: growth rate, linear fit, pattern."""
+    from .patch_patterns import run_one
+
+    return run_one(params, seed)
+
+
+def _patches_check(p: dict[str, Any]) -> None:
+    from ..patches import Patches
+
+    Patches(p["graph"], tau=p["tau"], kappa=p["kappa"]).base_state(p["rho"])
+
+
 def register() -> None:
     """Register the kinds (once; importing this module does it)."""
     if "lattice.regime" in kinds():
@@ -165,6 +184,15 @@ def register() -> None:
         params=_jamming_point_params,
         check=_jamming_check, preload=("schelling.studies.phase_diagram",),
         description="Model A, eq. (2): rho_c at one (K, T) and rule, by bisection to tol",
+    )
+    register_kind(
+        "patches.simulate", patches_simulate, stochastic=True,
+        params={"graph": Param(str), "K": Param(int), "rho": RHO, "tau": Param(float),
+                "kappa": Param(float), "t_max": Param(float), "dt": Param(float)},
+        check=_patches_check, preload=("schelling.studies.patch_patterns",),
+        description="Model B on a graph, one exact run from the base state: growth rate of "
+                    "<|zeta|> against the linear theory from its start; on a square torus its "
+                    "pattern (staggered order, structure factor peak, domain size)",
     )
 
 

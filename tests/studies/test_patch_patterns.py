@@ -1,0 +1,142 @@
+"""The pattern analysis of the patch-patterns study on fields whose answer is known, and the
+page's generated tables against the shipped data."""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from schelling.errors import SchellingError
+from schelling.studies import patch_patterns as pp
+
+ROOT = Path(__file__).resolve().parents[2]
+N, M = 8, 12
+
+
+def _xy(N: int = N, M: int = M) -> tuple[np.ndarray, np.ndarray]:
+    x, y = np.meshgrid(np.arange(N), np.arange(M), indexing="ij")
+    return x.ravel(), y.ravel()  # patch (x, y) is number x*M + y, as on the tori
+
+
+def checkerboard(amplitude: float = 0.8) -> np.ndarray:
+    x, y = _xy()
+    return amplitude * np.where((x + y) % 2 == 0, 1.0, -1.0)
+
+
+def stripes() -> np.ndarray:
+    x, _ = _xy()
+    return 0.8 * np.where(x % 2 == 0, 1.0, -1.0)  # alternating along x: k = (pi, 0)
+
+
+def unsigned_order(zeta: np.ndarray, N: int, M: int) -> float:
+    """A wrong variant: the order parameter without the staggering sign (-1)^(x+y)."""
+    z = np.asarray(zeta, float)
+    return float(abs(z.mean()) / np.abs(z).mean())
+
+
+def test_a_perfect_checkerboard_is_fully_staggered_and_peaks_at_pi_pi():
+    z = checkerboard()
+    assert pp.staggered_order(z, N, M) == pytest.approx(1.0, abs=1e-12)
+    assert pp.staggered_order(-z, N, M) == pytest.approx(1.0, abs=1e-12)
+    sf = pp.structure_factor(z, N, M)
+    assert (sf["kx"], sf["ky"]) == (pytest.approx(math.pi), pytest.approx(math.pi))
+    assert sf["peak_share"] == pytest.approx(1.0)
+    assert pp.domain_size(z, N, M) == math.inf  # one domain, no wall
+    # the wrong variant sees no order at all in the checkerboard
+    assert unsigned_order(z, N, M) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_stripes_peak_at_pi_zero_and_are_not_staggered():
+    z = stripes()
+    sf = pp.structure_factor(z, N, M)
+    assert (sf["kx"], sf["ky"]) == (pytest.approx(math.pi), pytest.approx(0.0))
+    assert pp.staggered_order(z, N, M) == pytest.approx(0.0, abs=1e-12)
+    # the staggered field of stripes flips across every bond along y, none along x
+    assert pp.domain_size(z, N, M) == pytest.approx(2.0)
+
+
+def test_random_fields_are_not_staggered():
+    rng = np.random.default_rng(3)
+    N2 = M2 = 32
+    ms = [pp.staggered_order(rng.choice([-0.8, 0.8], N2 * M2), N2, M2) for _ in range(200)]
+    # |mean of n independent +-1| has mean sqrt(2/(pi n)) = 0.0249 for n = 1024
+    expected = math.sqrt(2 / (math.pi * N2 * M2))
+    assert np.mean(ms) == pytest.approx(expected, rel=0.15)
+    assert max(ms) < 0.15
+    # random signs: half the bonds are walls, so the domain size is about 2
+    z = rng.choice([-1.0, 1.0], N2 * M2)
+    assert pp.domain_size(z, N2, M2) == pytest.approx(2.0, rel=0.1)
+
+
+def test_the_wrong_variant_fails_where_the_staggered_order_passes():
+    z = checkerboard()
+    with pytest.raises(AssertionError):
+        assert unsigned_order(z, N, M) == pytest.approx(1.0, abs=0.05)
+    # and a uniform field (no pattern) fools the wrong variant into m = 1
+    assert unsigned_order(np.full(N * M, 0.5), N, M) == pytest.approx(1.0)
+    assert pp.staggered_order(np.full(N * M, 0.5), N, M) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_two_checkerboard_domains_have_their_size_from_the_walls():
+    x, _ = _xy()
+    z = checkerboard() * np.where(x < N // 2, 1.0, -1.0)  # two domains, two walls along y
+    # walls: 2 lines of M bonds out of 2 N M bonds -> w = 1/N, size N
+    assert pp.domain_size(z, N, M) == pytest.approx(N)
+    assert pp.staggered_order(z, N, M) == pytest.approx(0.0, abs=1e-12)  # equal domains
+
+
+def test_the_coarsening_exponent_of_a_power_law_and_its_error():
+    t = np.linspace(5, 60, 30)
+    assert pp.coarsening_exponent(t, 2 * t ** 0.5)["z"] == pytest.approx(0.5, abs=1e-12)
+    rng = np.random.default_rng(1)
+    fits = [pp.coarsening_exponent(t, 2 * t ** 0.5 * np.exp(0.05 * rng.normal(size=t.size)))
+            for _ in range(200)]
+    z = np.array([f["z"] for f in fits])
+    se = np.array([f["z_se"] for f in fits])
+    # the reported error is the scatter of the fitted exponent over noisy draws
+    assert z.std() == pytest.approx(se.mean(), rel=0.2)
+    assert math.isnan(pp.coarsening_exponent(t[:2], t[:2])["z"])
+
+
+def test_a_field_of_the_wrong_size_is_refused():
+    with pytest.raises(SchellingError, match="needs 96 values"):
+        pp.staggered_order(np.zeros(95), N, M)
+
+
+def _generated():
+    spec = importlib.util.spec_from_file_location("generated", ROOT / "docs/_ext/generated.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_page_shows_the_tables_of_the_shipped_data():
+    gen = _generated()
+    page = (ROOT / "docs" / "patch-patterns.md").read_text(encoding="utf-8")
+    regions = dict(gen.regions(page))
+    made = pp.page_tables(ROOT)
+    for part in ("rates", "order", "chicago"):
+        assert regions[f"patch-patterns.{part}"] == made[part]
+    summary = pp.load_summary(ROOT / pp.DATA)
+    assert summary["seed"] == pp.SEED and summary["engine"] and summary["schelling_version"]
+    assert not summary["quick"]
+    # the table's first rate is the shipped number, to the digits printed
+    r = summary["rates"][0]
+    assert f"{r['growth_rate']:.3f} ± {r['growth_rate_sem']:.3f}" in made["rates"]
+
+
+def test_the_quick_study_runs_and_measures_its_rates():
+    from schelling.studies import STUDIES
+
+    summary = STUDIES["patch-patterns"].run(quick=True, workers=1, progress=False)
+    tables = STUDIES["patch-patterns"].analyse(summary)
+    assert {r["graph"] for r in tables["rates"]} == set(pp.QUICK["rate_graphs"])
+    for r in tables["rates"]:
+        assert r["fitted"] == r["replicates"] == pp.QUICK["rate_replicates"]
+        assert 0 < r["growth_rate"] < r["fastest_rate"] * 1.2
+    assert len(tables["order"]) == len(pp.FRACTIONS)
+    assert all(0 <= r["m_s"] <= 1 for r in tables["order"])
