@@ -133,6 +133,8 @@ def _mean(x: np.ndarray) -> float:
     return float(x.mean()) if x.size else math.nan
 
 
+#: the band of rates below the fastest over which the order graph's modes are counted
+BAND = 0.05
 #: the fractions of t_max at which a run on a square torus records its pattern
 FRACTIONS = (0.05, 0.1, 0.2, 0.4, 0.7, 1.0)
 
@@ -148,9 +150,10 @@ def run_one(params: dict[str, Any], seed: int | None) -> dict[str, Any]:
     """One exact run of Model B from the base state (the sweep kind ``patches.simulate``).
 
     Scalars: ``zeta_start``; ``growth_rate``, the slope of ln<|zeta|> from 3 times its start to
-    10% of saturation 1 - rho, and ``linear_fit``, the same fit to the linear theory (eq. P3)
-    from the run's own start; ``fastest_rate`` of the linear theory. On a square torus also,
-    at each fraction q of t_max (:data:`FRACTIONS`, suffix ``_qNN``): ``zeta``, ``m_s``,
+    10% of saturation 1 - rho, and ``linear_fit`` and ``meanfield_fit``, the same fit to the
+    linear theory (eq. P3) and to the mean field (eq. P1) from the run's own start;
+    ``fastest_rate`` of the linear theory. On a square torus also, at each fraction q of
+    t_max (:data:`FRACTIONS`, suffix ``_qNN``): ``zeta``, ``m_s``,
     ``peak_pi`` (1 if S(k) peaks at (pi, pi)), ``peak_share``, ``domain``; and ``z``, the
     domain size's exponent fitted over t >= t_max/4."""
     import schelling as sg
@@ -163,6 +166,7 @@ def run_one(params: dict[str, Any], seed: int | None) -> dict[str, Any]:
     cmp_ = model.compare(ens, lower=3.0 * z0, upper=0.1 * (1.0 - p["rho"]))
     out: dict[str, Any] = {"zeta_start": z0, "growth_rate": float(cmp_["fit_sim"].values[0]),
                            "linear_fit": float(cmp_["fit_linear"].values[0]),
+                           "meanfield_fit": float(cmp_["fit_meanfield"].values[0]),
                            "fastest_rate": float(cmp_.attrs["fastest_rate"])}
     sides = _square_sides(p["graph"])
     if sides is None:
@@ -215,6 +219,7 @@ def _rates_rows(table: Any, spec: Any) -> list[dict[str, Any]]:
     for g in spec.grid["graph"]:
         d = table[table["graph"] == g]
         fs, fl = d["growth_rate"].to_numpy(float), d["linear_fit"].to_numpy(float)
+        fm = d["meanfield_fit"].to_numpy(float)
         rates = sg.Patches(g, tau=TAU, kappa=KAPPA).rates(RHO, n_modes=2)
         rows.append({"graph": g, "K": int(spec.fixed["K"]), "replicates": len(d),
                      "fitted": int(np.isfinite(fs).sum()),
@@ -222,6 +227,8 @@ def _rates_rows(table: Any, spec: Any) -> list[dict[str, Any]]:
                      "growth_rate": _mean(fs), "growth_rate_sem": _sem(fs),
                      "linear_fit": _mean(fl), "linear_fit_sem": _sem(fl),
                      "paired_difference": _mean(fs - fl), "paired_difference_sem": _sem(fs - fl),
+                     "meanfield_fit": _mean(fm), "meanfield_fit_sem": _sem(fm),
+                     "minus_meanfield": _mean(fs - fm), "minus_meanfield_sem": _sem(fs - fm),
                      "fastest_rate": rates.fastest_rate, "fastest_field": rates.fastest_field})
     return rows
 
@@ -245,7 +252,12 @@ def _order_summary(table: Any, spec: Any) -> dict[str, Any]:
                        "single_domain": int(np.isinf(L).sum())})
     z = table["z"].to_numpy(float)
     f = spec.fixed
-    return {"graph": f["graph"], "K": int(f["K"]), "replicates": len(table),
+    import schelling as sg
+
+    rz = sg.Patches(f["graph"], tau=TAU, kappa=KAPPA).rates(RHO, n_modes=80).rate_zeta
+    band = {"gap": BAND, "modes": int(np.sum(rz >= rz[0] - BAND)), "fastest": float(rz[0]),
+            "second": float(rz[1])}
+    return {"graph": f["graph"], "K": int(f["K"]), "replicates": len(table), "band": band,
             "t_max": f["t_max"], "dt": f["dt"], "series": series,
             "exponent": {"z": _mean(z), "z_sem": _sem(z), "window_from": f["t_max"] / 4,
                          "fitted": int(np.isfinite(z).sum())}}
@@ -361,26 +373,30 @@ def markdown(summary: dict[str, Any]) -> dict[str, str]:
     p = summary["parameters"]
     lines = ["| torus | runs fitted | ⟨\\|ζ\\|⟩ at start | fitted rate (runs) "
              "| linear theory, same start and window | runs − linear (paired) "
+             "| mean field, same start and window | runs − mean field (paired) "
              "| fastest rate (field) |",
-             "|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|"]
     for r in summary["rates"]:
         lines.append(f"| {r['graph']} | {r['fitted']}/{r['replicates']} | "
                      f"{r['zeta_start']:.2g} | {_pm(r['growth_rate'], r['growth_rate_sem'])} | "
                      f"{_pm(r['linear_fit'], r['linear_fit_sem'])} | "
                      f"{_pm(r['paired_difference'], r['paired_difference_sem'])} | "
+                     f"{_pm(r['meanfield_fit'], r['meanfield_fit_sem'])} | "
+                     f"{_pm(r['minus_meanfield'], r['minus_meanfield_sem'])} | "
                      f"{r['fastest_rate']:.3f} ({r['fastest_field']}) |")
-    lines.append(f"\nK = {p['rate_K']:g}, t_max = {p['rate_t_max']:g}, "
+    lines.append(f"\nK = {p['rate_K']:.0e}, t_max = {p['rate_t_max']:g}, "
                  f"sweep seed {summary['seed']}, sweep kind patches.simulate, "
                  f"engine {summary['engine']}, schelling "
                  f"{summary['schelling_version']}.")
     rates = "\n".join(lines) + "\n"
     o = summary["order"]
-    lines = ["| t | ⟨\\|ζ\\|⟩ | m_s | S(k) peak at (π, π) (share of runs) | \\|k\\| of the peak "
+    lines = ["| t | ⟨\\|ζ\\|⟩ | m_s | S(k) peak at (π, π) (share of runs) | \\|k\\|/π of the peak "
              "| peak's share of Σ S | domain size 1/w | runs with one domain |",
              "|---|---|---|---|---|---|---|---|"]
     for r in o["series"]:
         lines.append(f"| {r['t']:g} | {r['zeta_abs_mean']:.3f} | {_pm(r['m_s'], r['m_s_sem'])} "
-                     f"| {r['peak_at_pi_pi']:.2f} | {_pm(r['peak_k'], r['peak_k_sem'], 2)} | "
+                     f"| {r['peak_at_pi_pi']:.2f} | "
+                     f"{_pm(r['peak_k'] / math.pi, r['peak_k_sem'] / math.pi, 2)} | "
                      f"{_pm(r['peak_share'], r['peak_share_sem'])} | "
                      f"{_pm(r['domain_size'], r['domain_size_sem'], 2)} | "
                      f"{r['single_domain']}/{o['replicates']} |")
@@ -388,7 +404,9 @@ def markdown(summary: dict[str, Any]) -> dict[str, str]:
     lines.append(f"\n{o['graph']}, K = {o['K']:g}, {o['replicates']} runs from the base state, "
                  f"seed {summary['seed']}. Domain size ∝ t^z fitted per run over t ≥ "
                  f"{z['window_from']:g}: z = {_pm(z['z'], z['z_sem'], 2)} "
-                 f"({z['fitted']} runs fitted).")
+                 f"({z['fitted']} runs fitted). Linear theory on this torus: fastest rate "
+                 f"{o['band']['fastest']:.4f}, next {o['band']['second']:.4f}; "
+                 f"{o['band']['modes']} modes of ζ within {o['band']['gap']:g} of the fastest.")
     order = "\n".join(lines) + "\n"
     c = summary["chicago"]
     lines = [f"Base state on the {c['patches']} areas: u_i from {c['u_min']:.4f} to "
