@@ -129,14 +129,29 @@ def test_the_page_shows_the_tables_of_the_shipped_data():
     assert f"{r['growth_rate']:.3f} ± {r['growth_rate_sem']:.3f}" in made["rates"]
 
 
-def test_the_quick_study_runs_and_measures_its_rates():
-    from schelling.studies import STUDIES
+@pytest.mark.integration
+def test_the_quick_study_through_the_command_writes_its_summary(tmp_path):
+    """``schelling study patch-patterns --quick --out DIR --json``: one JSON object, the summary
+    written (with seed, engine and version) and its rates measured on every torus."""
+    import json
+    import subprocess
+    import sys
 
-    summary = STUDIES["patch-patterns"].run(quick=True, workers=1, progress=False)
-    tables = STUDIES["patch-patterns"].analyse(summary)
-    assert {r["graph"] for r in tables["rates"]} == set(pp.QUICK["rate_graphs"])
-    for r in tables["rates"]:
+    out = tmp_path / "pp"
+    proc = subprocess.run([sys.executable, "-m", "schelling.cli", "study", "patch-patterns",
+                           "--quick", "--out", str(out), "--workers", "1", "--json"],
+                          capture_output=True, text=True, cwd=tmp_path, timeout=280)
+    assert proc.returncode == 0, proc.stderr
+    payload = json.loads(proc.stdout)
+    assert payload["data"] == [str(out / "patch-patterns.json")]
+    summary = json.loads((out / "patch-patterns.json").read_text())
+    assert summary["quick"] and summary["seed"] == pp.SEED and summary["engine"]
+    assert summary["kind"] == "patches.simulate" and summary["schelling_version"]
+    rates = payload["tables"]["rates"]
+    assert {r["graph"] for r in rates} == set(pp.QUICK["rate_graphs"])
+    for r in rates:
         assert r["fitted"] == r["replicates"] == pp.QUICK["rate_replicates"]
-        assert 0 < r["growth_rate"] < r["fastest_rate"] * 1.2
-    assert len(tables["order"]) == len(pp.FRACTIONS)
-    assert all(0 <= r["m_s"] <= 1 for r in tables["order"])
+        assert 0 < r["growth_rate"] < 1.2 * r["fastest_rate"]
+    assert len(payload["tables"]["order"]) == len(pp.FRACTIONS)
+    assert all(0 <= r["m_s"] <= 1 for r in payload["tables"]["order"])
+    assert (out / "tables" / "rates.md").exists()

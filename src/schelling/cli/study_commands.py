@@ -60,14 +60,19 @@ def markdown(rows: list[dict[str, Any]]) -> str:
 
 
 def _write_data(name: str, result: Any, out: Path) -> list[str]:
-    """The study's data under ``out``: a Dataset as netCDF; a study of plain sweeps as each
-    sweep's collection (Parquet table, netCDF Dataset and provenance, in its folder)."""
+    """The study's data under ``out``: a Dataset as netCDF; a summary (a dict) as JSON; a study
+    of plain sweeps as each sweep's collection (Parquet table, netCDF Dataset and provenance,
+    in its folder)."""
     from ..results import save
     from ..sweep import collect
 
     ds = getattr(result, "data", result)
     if hasattr(ds, "to_netcdf"):
         return [str(save(ds, out / f"{name}.nc"))]
+    if isinstance(result, dict):  # a study that returns its summary (a plain mapping)
+        path = out / f"{name}.json"
+        path.write_text(json.dumps(to_jsonable(result), indent=1) + "\n", encoding="utf-8")
+        return [str(path)]
     paths = []
     for folder in result.folders.values():
         c = collect(folder)
