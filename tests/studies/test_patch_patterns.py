@@ -155,3 +155,27 @@ def test_the_quick_study_through_the_command_writes_its_summary(tmp_path):
     assert len(payload["tables"]["order"]) == len(pp.FRACTIONS)
     assert all(0 <= r["m_s"] <= 1 for r in payload["tables"]["order"])
     assert (out / "tables" / "rates.md").exists()
+
+
+@pytest.mark.statistical
+def test_exact_runs_grow_like_the_mean_field_from_their_own_start():
+    """Six exact runs on the 4x4 square torus from the base state (K = 1e5, fixed seeds): the
+    fitted rate agrees with the mean field's from each run's start within 3 paired standard
+    errors; the wrong variants, the linear theory from the same start and the fastest rate, are
+    far outside."""
+    params = {"graph": "square:4x4", "K": 10**5, "rho": pp.RHO, "tau": pp.TAU,
+              "kappa": pp.KAPPA, "t_max": 10.0, "dt": 10.0 / 160}
+    runs = [pp.run_one(params, seed)["scalars"] for seed in range(101, 107)]
+    sim = np.array([r["growth_rate"] for r in runs])
+    d = sim - np.array([r["meanfield_fit"] for r in runs])
+    se = d.std(ddof=1) / math.sqrt(d.size)
+    assert abs(d.mean()) < 3 * se + 1e-3
+    # over this window (to 10% of saturation) the linear theory from the same start is not it:
+    # the runs are slower by many paired errors (the nonlinearity the mean field keeps)
+    lin = sim - np.array([r["linear_fit"] for r in runs])
+    assert lin.mean() < -3 * lin.std(ddof=1) / math.sqrt(lin.size)
+    fastest = runs[0]["fastest_rate"]
+    assert fastest == pytest.approx(0.8)
+    assert abs(sim.mean() - fastest) > 3 * sim.std(ddof=1) / math.sqrt(sim.size)
+    # the pattern columns exist on a square torus and m_s lies in [0, 1]
+    assert all(0 <= r["m_s_q100"] <= 1 for r in runs)
