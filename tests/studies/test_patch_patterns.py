@@ -179,3 +179,25 @@ def test_exact_runs_grow_like_the_mean_field_from_their_own_start():
     assert abs(sim.mean() - fastest) > 3 * sim.std(ddof=1) / math.sqrt(sim.size)
     # the pattern columns exist on a square torus and m_s lies in [0, 1]
     assert all(0 <= r["m_s_q100"] <= 1 for r in runs)
+
+
+def test_the_numbers_quoted_in_the_pages_prose_are_the_shipped_ones():
+    page = (ROOT / "docs" / "patch-patterns.md").read_text(encoding="utf-8")
+    prose = page.split("## 1.")[0]
+    s = pp.load_summary(ROOT / pp.DATA)
+    z = s["order"]["exponent"]
+    assert f"z is {z['z']:.2f} ± {z['z_sem']:.2f}" in prose
+    last = s["order"]["series"][-1]
+    assert f"|k| = ({last['peak_k'] / math.pi:.2f} ± {last['peak_k_sem'] / math.pi:.2f}) π" \
+        in prose
+    assert f"stays near {last['m_s']:.2f}" in prose
+    assert f"about {round(100 * last['peak_share'])}% of Σ S" in prose
+    assert f"about {round(last['domain_size'])} patches" in prose
+    c = s["chicago"]
+    assert f"rate {c['fastest_rate']:.3f}" in prose and f"{c['second_rate']:.3f}" in prose
+    assert f"at {c['corr_u_degree']:+.2f}" in prose
+    assert f"participation ratio of {c['participation_ratio']:.2f}" in prose
+    gaps = [-r["paired_difference"] for r in s["rates"]]
+    assert f"{min(gaps):.3f}–{max(gaps):.3f}" in prose
+    mf = [r["minus_meanfield"] for r in s["rates"]]
+    assert all(abs(m) < 0.02 for m in mf)  # "a gap larger than about 0.02" is ruled out
