@@ -206,9 +206,9 @@ def page_table(root: object = None) -> str:
 
     rows = ["| kind | what one task does | its parameters (required in bold) |", "|---|---|---|"]
     for name in sorted(kinds()):
-        if name.startswith("test."):
-            continue
         kind = get_kind(name)
+        if not kind.module.startswith("schelling."):  # a user's own (or a test's) kind
+            continue
         params = kind.params
         names = ", ".join(f"**{p.name}**" if p.default is REQUIRED else p.name
                           for p in params) if params is not None else "any"
