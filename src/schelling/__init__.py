@@ -10,11 +10,11 @@ formation in models of segregation", Phys. Rev. E 85, 041136 (2012).
 
 from __future__ import annotations
 
+from ._lazy import lazy_exports
+
 #: The release. Bumped whenever a default changes the numbers a seed draws (CHANGELOG.md).
 __version__ = "0.2.0"
 
-import importlib
-from typing import Any
 
 from .errors import SchellingError
 
@@ -34,18 +34,7 @@ _LAZY: dict[str, str] = {
 }
 
 
-def __getattr__(name: str) -> Any:
-    where = _LAZY.get(name)
-    if where is None:
-        raise AttributeError(f"module 'schelling' has no attribute {name!r}")
-    module = importlib.import_module(where, __name__)
-    value = module if where == f".{name}" else getattr(module, name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_LAZY))
+__getattr__, __dir__ = lazy_exports(__name__, _LAZY, globals())
 
 
 __all__ = [

@@ -5,7 +5,7 @@ from pathlib import Path
 
 import schelling.patches
 
-CORE = {"params", "seeds", "results", "validation", "errors", "progress"}
+CORE = {"params", "seeds", "results", "validation", "errors", "progress", "_lazy"}
 OUTSIDE = {"numpy", "scipy", "xarray", "numba", "networkx", "libpysal", "matplotlib",
            "__future__", "math",
            "os", "re", "json", "collections", "dataclasses", "functools", "pathlib", "typing",

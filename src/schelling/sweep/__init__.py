@@ -12,8 +12,7 @@
 - :mod:`.collection`: the tidy table (Parquet/CSV) and the Dataset (netCDF), with provenance.
 """
 
-import importlib
-from typing import Any
+from .._lazy import lazy_exports
 
 #: Where each public name lives, imported on first use (PEP 562): a worker, or a command line
 #: that only states a sweep's limits, does not load what it does not use (``collect`` needs
@@ -48,14 +47,4 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str) -> Any:
-    where = _LAZY.get(name)
-    if where is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(where, __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_LAZY))
+__getattr__, __dir__ = lazy_exports(__name__, _LAZY, globals())
