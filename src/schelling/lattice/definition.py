@@ -70,35 +70,9 @@ def neighbourhood_offsets(neighbourhood: str, radius: int) -> tuple[np.ndarray, 
 
 @dataclass(frozen=True)
 class LatticeParams:
-    """An L x L lattice city with a move rule: the parameters the engines take (the facade
-    :class:`schelling.lattice.Lattice` adds the methods that run them).
-
-    Parameters
-    ----------
-    L:
-        Side of the lattice (L*L sites); at least 2*radius + 1.
-    T:
-        The presets' threshold. ``"twin"``: the integer threshold, 1 <= T <= number of
-        neighbours (8 for Moore, radius 1); an agent moves into a site only if fewer than T of
-        its neighbours are of the other type. Default 3, the paper's Fig. 1. ``"gauvin"``: the
-        tolerated unlike share, in [0, 1]; default 0.5. Not used by ``"classic"`` nor by a rule
-        object (which carries its own thresholds).
-    rule:
-        A preset, ``"twin"`` (default), ``"gauvin"`` or ``"classic"``, or any rule of
-        :mod:`schelling.rules` (or its :meth:`~schelling.rules.Rule.describe` dict).
-    boundary:
-        ``"periodic"`` (default) or ``"free"``.
-    neighbourhood, radius:
-        ``"moore"`` (default) or ``"von_neumann"``, of radius ``radius`` (default 1).
-    wanted_share, wanted_count:
-        ``"classic"`` only, at most one of them: the like share in [0, 1] (default 0.3) or the
-        number of like neighbours an agent wants.
-    phi:
-        The fraction of the agents that are of type A (default 1/2: equal groups).
-    schedule:
-        ``"pairs"`` or ``"sweep"``; default ``"sweep"`` for the classic preset, ``"pairs"``
-        otherwise.
-    """
+    """An L x L lattice city with a move rule: the parameters the engines take. The facade
+    :class:`schelling.lattice.Lattice` adds the methods that run them; its docstring describes
+    each parameter."""
 
     L: int
     T: float | int | None = None

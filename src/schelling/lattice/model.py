@@ -138,6 +138,10 @@ class Lattice(LatticeParams):
         The gauvin preset's reading of "a vacancy where it would be satisfied": ``"site"``
         (default; a step draws an agent and a site) or ``"choose"`` (a step draws an agent,
         which picks uniformly among the vacancies that satisfy it); see the module docstring.
+    destination:
+        The gauvin preset's reading of "a vacancy where it would be satisfied": ``"site"``
+        (default; a step draws an agent and a site) or ``"choose"`` (a step draws an agent,
+        which picks uniformly among the vacancies that satisfy it); see the module docstring.
 
     >>> Lattice(100).n_neighbours
     8
