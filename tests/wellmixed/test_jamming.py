@@ -191,3 +191,32 @@ def test_extrapolation_recovers_rho_c_of_a_saddle_node():
 def test_bad_strategy_is_refused():
     with pytest.raises(SchellingError, match="strategy must be one of"):
         jamming_point(MODEL, strategy="newton")
+
+
+# K = 25, T = 1: the jammed states just below rho_c relax on a time of order 1/|lambda| ~ 1e6
+SLOW_MODEL = WellMixed(25, 1)
+SLOW_RHO = 0.6903650041145607  # a probe of the search, about 2e-7 below rho_c
+
+
+def test_a_slowly_relaxing_jammed_state_needs_the_stiff_time_limit():
+    from schelling.wellmixed.jamming import BISECTION_T_LIMIT, STIFF_T_LIMIT, outcome
+
+    short = outcome(SLOW_MODEL, SLOW_RHO, method="stiff", t_limit=BISECTION_T_LIMIT)
+    assert short.outcome == "undecided"  # the explicit integrators' limit is too short here
+    full = outcome(SLOW_MODEL, SLOW_RHO)  # default: the stiff integrator and its limit
+    assert full.outcome == "jammed"
+    assert BISECTION_T_LIMIT < full.t_settle < STIFF_T_LIMIT
+    assert -1e-6 < full.growth_rate < 0
+
+
+def test_the_slow_point_is_bracketed_to_1e_9():
+    import json
+    from importlib.resources import files
+
+    stored = files("schelling") / "data" / "phase-diagram-K30.jsonl"  # the 1e-6 diagram
+    coarse = next(row["bracket"] for row in map(json.loads, stored.read_text().splitlines())
+                  if (row["K"], row["T"]) == (25, 1))
+    jp = jamming_point(SLOW_MODEL, tol=1e-9, eigen=False, bracket=(0.6903, 0.69037))
+    lo, hi = jp.bracket
+    assert 0 < hi - lo <= 1e-9
+    assert coarse[0] <= lo < hi <= coarse[1]  # inside the bracket found to 1e-6

@@ -15,10 +15,9 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
-import xarray as xr
 
 from ..errors import SchellingError
 from ..progress import bar
@@ -28,11 +27,25 @@ from .definition import WellMixedParams as WellMixed  # the parameters, not the 
 from .meanfield import Method, Trajectory, integrate, resolve_method
 from .settling import SettlingCriterion
 
+if TYPE_CHECKING:
+    import xarray as xr
+
 #: The rho grid scanned upwards to bracket the first jammed -> segregated change.
 SCAN_GRID = np.concatenate([np.geomspace(1e-4, 0.04, 12), np.arange(0.05, 0.951, 0.025)])
 MIN_TOL = 1e-11
-#: Longest run in a bisection; a run still in the bottleneck then is within ~1e-11 of rho_c.
+#: Longest run in a search with an explicit integrator (Dormand-Prince, Euler) or RODAS4; a
+#: run still in the bottleneck then is within ~1e-11 of rho_c.
 BISECTION_T_LIMIT = 2e7
+#: Longest run in a search with CVODE (``method="stiff"``), whose steps grow with the age of
+#: a slow run, so that a 100-times longer limit costs little. It is needed where the jammed
+#: states just below rho_c relax slowly: at K = 25, T = 1, 2e-10 below rho_c, the slowest
+#: eigenvalue is -4e-7 and the run settles at t = 2.9e7 (tests/wellmixed/test_jamming.py).
+STIFF_T_LIMIT = 2e9
+
+
+def search_t_limit(method: str) -> float:
+    """The longest run of a jamming-point search with integrator ``method``."""
+    return STIFF_T_LIMIT if method == "stiff" else BISECTION_T_LIMIT
 #: How the probes of :func:`jamming_point` are placed (see there).
 Strategy = Literal["guided", "bisection"]
 STRATEGIES = ("guided", "bisection")
@@ -52,13 +65,15 @@ class IntegratorChoice:
     dt: float = 0.01
     rtol: float = 1e-10
     atol: float = 1e-30
-    t_limit: float = BISECTION_T_LIMIT
+    t_limit: float | None = None  # None: search_t_limit(method)
     settling: SettlingCriterion | None = None
 
     def run(self, model: WellMixed, rho: float, **kwargs) -> Trajectory:
         check_meanfield(model.K, dt=self.dt)
-        return integrate(model, rho, method=resolve_method(model, self.method), dt=self.dt,
-                         rtol=self.rtol, atol=self.atol, t_limit=self.t_limit, record=False,
+        method = resolve_method(model, self.method)
+        t_limit = search_t_limit(method) if self.t_limit is None else self.t_limit
+        return integrate(model, rho, method=method, dt=self.dt, rtol=self.rtol,
+                         atol=self.atol, t_limit=t_limit, record=False,
                          settling=self.settling, **kwargs)
 
     def decide(self, model: WellMixed, rho: float) -> Trajectory:
@@ -68,10 +83,11 @@ class IntegratorChoice:
 
 def outcome(model: WellMixed, rho: float, *, method: Method = SEARCH_METHOD, dt: float = 0.01,
             rtol: float = 1e-10, atol: float = 1e-30,
-            t_limit: float = BISECTION_T_LIMIT, settling: SettlingCriterion | None = None
+            t_limit: float | None = None, settling: SettlingCriterion | None = None
             ) -> Trajectory:
     """Integrate eq. (2) from the well-mixed start to equilibrium; ``.outcome`` tells how
-    (``settling``: the criterion's constants, :mod:`schelling.wellmixed.settling`)."""
+    (``settling``: the criterion's constants, :mod:`schelling.wellmixed.settling`;
+    ``t_limit``: the longest run, by default :func:`search_t_limit` of the method)."""
     return IntegratorChoice(method, dt, rtol, atol, t_limit, settling).run(model, rho)
 
 
@@ -356,7 +372,7 @@ def jamming_point(
     atol: float = 1e-30,
     bracket: tuple[float, float] | None = None,
     eigen: bool = True,
-    t_limit: float = BISECTION_T_LIMIT,
+    t_limit: float | None = None,
     progress: bool | None = None,
     strategy: Strategy = "guided",
     settling: SettlingCriterion | None = None,
@@ -376,7 +392,8 @@ def jamming_point(
     states (logit moves) the low phase is "settled well mixed", there is no lambda to
     extrapolate (the search bisects) and no eigenvalue estimate. ``settling``: the
     constants that decide each run's outcome (:mod:`schelling.wellmixed.settling`;
-    ``None``: the package's).
+    ``None``: the package's); ``t_limit``: the longest run (``None``:
+    :func:`search_t_limit`, 2e9 for CVODE and 2e7 for the others).
 
     With the converged default integrator rho_c = 0.0796145 for K = 9, T = 3; forward
     Euler shifts it by about +7.8e-5 dt (the paper's 0.079615 is Euler with dt ~ 0.01).
@@ -475,6 +492,8 @@ def x_inf_curve(model: WellMixed, rho: Sequence[float] | np.ndarray, *,
             out.append(tr.outcome)
             ts.append(tr.t_settle)
             pbar.update(1)
+    import xarray as xr
+
     ds = xr.Dataset(
         {"x_inf": ("rho", np.array(x)), "x_pairs_inf": ("rho", np.array(xp)),
          "outcome": ("rho", np.array(out, dtype=str)), "t_settle": ("rho", np.array(ts))},

@@ -31,10 +31,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from functools import lru_cache
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
-import xarray as xr
 from scipy.linalg import null_space
 from scipy.special import gammaln
 
@@ -50,6 +49,9 @@ from .observables import interface_density, patch_interface_weights
 from .params import METHODS as _METHODS
 from .settling import DEFAULT as DEFAULT_SETTLING
 from .settling import SettlingCriterion
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 Method = Literal["adaptive", "stiff", "rodas4", "euler"]
 #: The integrators of eq. (2), by name: Dormand-Prince 5(4) ("adaptive"); SUNDIALS' CVODE, BDF
@@ -615,6 +617,8 @@ class Trajectory:
     def to_xarray(self) -> xr.Dataset:
         """t, x, x_pairs, W_A, W_B and F(t) as a Dataset with provenance in attrs."""
         S = self.model.states
+        import xarray as xr
+
         ds = xr.Dataset(
             {
                 "x": ("t", self.x, {"long_name": "interface density (patch average)"}),
