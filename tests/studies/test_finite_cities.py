@@ -118,3 +118,20 @@ def test_settings_are_checked():
     with pytest.raises(SchellingError, match="outside"):
         fc.compute(settings=TINY, u=(-20.0,), workers=1)
     assert math.isclose(fc.RHO_C_K9_T3, 0.0796144847, abs_tol=1e-9)
+
+
+def test_a_pinned_engine_keeps_every_citys_seed(study, tmp_path):
+    """Pinning the engine follows the sweep's own cities (its task seeds): with the engine the
+    sweep uses, the two computations agree city by city; another engine draws other cities."""
+    _, ds = study
+    same = fc.compute(settings=TINY, seed=3, out=tmp_path, workers=1, progress=False,
+                      engine="auto")
+    for name in ("run_unjamming_time", "run_x_end", "run_moves", "p_unjam", "S"):
+        np.testing.assert_array_equal(same[name].values, ds[name].values)
+    assert len(list((tmp_path / "engine-auto").glob("*.json"))) == 2 * 3  # one file a point
+    other = fc.compute(settings=TINY, seed=3, workers=1, progress=False,
+                       engine="rejection-free")
+    assert "rejection-free" in other.attrs["engine"]
+    assert not np.array_equal(other["run_moves"].values, ds["run_moves"].values)
+    with pytest.raises(SchellingError, match="engine"):
+        fc.compute(settings=TINY, seed=3, workers=1, engine="warp")

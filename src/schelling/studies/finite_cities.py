@@ -32,6 +32,7 @@ import numpy as np
 import xarray as xr
 
 from ..errors import SchellingError
+from ..progress import bar
 from ..seeds import SeedLike, resolve_seed
 from ..wellmixed import WellMixed
 from ..wellmixed.stochastic import agents_per_type
@@ -127,18 +128,23 @@ def _sweep_spec(s: Settings, N: int, rho_c: float, seed: int) -> Any:
 
 def compute(*, quick: bool = False, seed: SeedLike = 1, progress: bool | None = None,
             settings: Settings | None = None, out: str | Path | None = None,
-            workers: int | None = None, **overrides: Any) -> xr.Dataset:
+            workers: int | None = None, engine: str | None = None,
+            **overrides: Any) -> xr.Dataset:
     """Run (or resume) the study and return its Dataset.
 
     ``out``: the folder of the sweeps (one sub-folder per N, each a resumable
     :mod:`schelling.sweep` folder): a rerun with the same settings and seed skips every city
     already stored there. ``None`` uses a temporary folder (nothing resumes, nothing is left).
     ``workers``: local processes of the sweep (default: every core; 1 runs here).
+    ``engine``: ``None`` follows each city with ``follow_city``'s default engine; a name
+    (``"rejection-free"``, ...) pins it and keeps every city's seed (the sweep's task seeds,
+    which an explicit engine in the sweep's recipe would change): see :func:`_compute_pinned`.
 
     Dims: ``point`` (one per (N, rho_eff)), ``t`` (the survival grid), ``run`` (every city).
     """
     from ..sweep import run as run_sweep
     from ..sweep.collection import build
+    from . import kinds  # noqa: F401  (registers the study's sweep kind)
 
     s = resolve_settings(FIGURE, QUICK if quick else FULL, settings, overrides)
     s.validate()
@@ -146,6 +152,8 @@ def compute(*, quick: bool = False, seed: SeedLike = 1, progress: bool | None = 
     rho_c = s.rho_c
     if rho_c is None:
         rho_c = WellMixed(s.K, s.T).jamming_point(progress=progress).rho_c
+    if engine is not None:
+        return _compute_pinned(s, seed, rho_c, engine, out, workers, progress)
     tables = []
     with tempfile.TemporaryDirectory(prefix="schelling-cities-") as tmp:
         root = Path(out) if out is not None else Path(tmp)
@@ -165,7 +173,60 @@ def compute(*, quick: bool = False, seed: SeedLike = 1, progress: bool | None = 
     return _dataset(s, seed, rho_c, table)
 
 
-def _dataset(s: Settings, seed: int, rho_c: float, table: Any) -> xr.Dataset:
+def follow_cities(K: int, T: int, N: int, rho: float, t_max: float, predict: bool,
+                  seeds: list[int], engine: str) -> list[dict[str, Any]]:
+    """The fates (:func:`~schelling.wellmixed.unjamming.fate_scalars`) of the cities of one
+    grid point, each followed by ``engine`` from its own seed."""
+    from ..wellmixed.unjamming import fate_scalars, follow_city
+
+    model = WellMixed(K, T)
+    return [fate_scalars(follow_city(model, N, rho, t_max, seed=sd, engine=engine,
+                                     predict=predict)) for sd in seeds]
+
+
+def _compute_pinned(s: Settings, seed: int, rho_c: float, engine: str,
+                    out: str | Path | None, workers: int | None,
+                    progress: bool | None) -> xr.Dataset:
+    """The study with the engine pinned: the cities of the sweeps of :func:`compute` (the
+    same task seeds), each followed by ``engine``, one grid point a call of the sweep runner
+    (:func:`schelling.sweep.runners.map_calls`). Each finished point is stored under
+    ``out/engine-ENGINE/`` (a rerun skips it); ``out=None``: nothing is kept."""
+    import pandas as pd
+
+    from ..sweep.runners import map_calls
+    from ..wellmixed.params import PARAMS
+
+    PARAMS["engine"].check(engine)
+    calls, names = [], []
+    for N in s.N:
+        spec = _sweep_spec(s, N, rho_c, seed)
+        by_rho: dict[float, list[int]] = {}
+        for task in spec.tasks():
+            by_rho.setdefault(task["params"]["rho"], []).append(task["seed"])
+        for rho, seeds in by_rho.items():
+            calls.append({"K": s.K, "T": s.T, "N": N, "rho": rho, "t_max": s.t_max,
+                          "predict": s.predict, "seeds": seeds, "engine": engine})
+            names.append(f"N{N}-rho{rho:.12f}.json")
+    with tempfile.TemporaryDirectory(prefix="schelling-cities-") as tmp:
+        folder = (Path(out) if out is not None else Path(tmp)) / f"engine-{engine}"
+        folder.mkdir(parents=True, exist_ok=True)
+        done = {i: json.loads((folder / n).read_text()) for i, n in enumerate(names)
+                if (folder / n).exists()}
+        todo = [i for i in range(len(calls)) if i not in done]
+        with bar(total=sum(len(calls[i]["seeds"]) for i in todo), desc="finite cities",
+                 unit="city", enabled=progress) as pbar:
+            for j, fates in map_calls(follow_cities, [calls[i] for i in todo], workers=workers):
+                i = todo[j]
+                (folder / names[i]).write_text(json.dumps(fates))
+                done[i] = fates
+                pbar.update(len(fates))
+    rows = [{"N": calls[i]["N"], "rho": calls[i]["rho"], **fate}
+            for i in range(len(calls)) for fate in done[i]]
+    return _dataset(s, seed, rho_c, pd.DataFrame(rows), engine=engine)
+
+
+def _dataset(s: Settings, seed: int, rho_c: float, table: Any,
+             engine: str = "auto") -> xr.Dataset:
     runs = _runs(s, table)
     points = _points(s, rho_c, runs)
     t = np.linspace(0.0, s.t_max, s.survival_points)
@@ -187,7 +248,7 @@ def _dataset(s: Settings, seed: int, rho_c: float, table: Any) -> xr.Dataset:
                 "t": t, "run": np.arange(len(runs["N"]))})
     ds.attrs.update(figure_attrs(
         FIGURE, s, seed, preset_name(s, FULL, QUICK),
-        engine="Model A: auto (micro or rejection-free), followed in segments; eq. (2): adaptive "
+        engine=f"Model A: {engine}, followed in segments; eq. (2): adaptive "
                "Dormand-Prince from each city's start",
         rho_c=rho_c, confidence=CONFIDENCE,
         caption="Finite cities of Model A near rho_c: survival of the jammed state, "

@@ -615,6 +615,7 @@ def run_sweep(spec: Any, out: str | os.PathLike[str] | None, *, workers: int | N
     """
     from ..sweep import SweepStore
     from ..sweep import run as run_spec
+    from . import kinds  # noqa: F401  (registers the study's sweep kind)
 
     def gather(folder: str | os.PathLike[str]) -> list[dict[str, Any]]:
         status = run_spec(spec, folder, workers=workers, retry_failed=True, progress=progress)
