@@ -150,7 +150,6 @@ def compute(out: str | Path, *, quick: bool = False, seed: SeedLike = SEED,
     :func:`summarise` of the folder. A rerun skips every city already stored; a grid with
     more replicates at a point extends it (the first cities are the same)."""
     from ..sweep import run
-    from . import kinds  # noqa: F401  (registers the study's sweep kind)
 
     root = Path(out)
     specs = grid(quick=quick, seed=seed, engine=engine, points=points)

@@ -27,8 +27,7 @@ from __future__ import annotations
 import json
 import math
 import os
-from collections.abc import Iterable, Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass
 from fractions import Fraction
 from pathlib import Path
@@ -169,22 +168,16 @@ def measure(settings: Settings = Settings(), *, seed: int = DEFAULT_SEED,
     path.parent.mkdir(parents=True, exist_ok=True)
     rows = _read_cache(path, settings)
     tasks = _tasks(settings, seed, {_key(r) for r in rows}, batch=5)
+    from ..sweep.runners import map_calls
+
     with bar(total=sum(len(t[4]) for t in tasks), desc="gauvin destination", unit="runs",
              enabled=progress) as b, path.open("a") as sink:
-        results: Iterable[list[dict[str, Any]]]
-        if workers > 1:
-            pool = ProcessPoolExecutor(max_workers=workers)
-            results = pool.map(_batch, tasks)
-        else:
-            pool, results = None, map(_batch, tasks)
-        for chunk in results:
+        for _, chunk in map_calls(_batch, [{"args": t} for t in tasks], workers=workers):
             for row in chunk:
                 sink.write(json.dumps(row) + "\n")
             sink.flush()
             rows += chunk
             b.update(len(chunk))
-        if pool is not None:
-            pool.shutdown()
     return rows
 
 
