@@ -15,7 +15,7 @@ from schelling.studies import STUDIES
 from schelling.sweep import SweepSpec, run
 from schelling.sweep.tasks import kinds
 
-NAMES = ("finite-cities", "lattice-phases-gauvin", "lattice-jamming", "rule-variants",
+NAMES = ("finite-cities", "finite-size", "lattice-phases-gauvin", "lattice-jamming", "rule-variants",
          "phase-diagram", "activation", "patch-patterns")
 
 

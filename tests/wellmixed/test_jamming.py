@@ -210,13 +210,10 @@ def test_a_slowly_relaxing_jammed_state_needs_the_stiff_time_limit():
 
 
 def test_the_slow_point_is_bracketed_to_1e_9():
-    import json
-    from importlib.resources import files
+    from schelling.figures.phase import stored_points
 
-    stored = files("schelling") / "data" / "phase-diagram-K30.jsonl"  # the 1e-6 diagram
-    coarse = next(row["bracket"] for row in map(json.loads, stored.read_text().splitlines())
-                  if (row["K"], row["T"]) == (25, 1))
+    stored = next(p["bracket"] for p in stored_points() if (p["K"], p["T"]) == (25, 1))
     jp = jamming_point(SLOW_MODEL, tol=1e-9, eigen=False, bracket=(0.6903, 0.69037))
     lo, hi = jp.bracket
     assert 0 < hi - lo <= 1e-9
-    assert coarse[0] <= lo < hi <= coarse[1]  # inside the bracket found to 1e-6
+    assert max(lo, stored[0]) < min(hi, stored[1])  # overlaps the stored diagram's bracket

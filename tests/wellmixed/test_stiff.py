@@ -221,22 +221,25 @@ def test_rodas4_and_dormand_prince_brackets_overlap(make, key, tol):
     assert _brackets_overlap(make(), key, tol, "rodas4")
 
 
-def test_the_stored_diagram_at_1e9_agrees_with_the_one_at_1e6():
-    """The phase diagram at tol 1e-9 computed with the stiff integrator (a resumable store,
-    src/schelling/data/phase-diagram-K30-tol1e-9.jsonl) and the stored one at 1e-6 (Dormand-
-    Prince): the same (K, T) have a transition, their brackets overlap, and the 1e-9 points
-    record their tolerance, integrator and version."""
+def test_the_stored_diagram_agrees_with_dormand_prince_at_1e6():
+    """The stored phase diagram (tol 1e-9, the stiff integrator: every 3 <= K <= 30,
+    1 <= T <= K/2) against the one computed with Dormand-Prince at tol 1e-6 (kept as
+    tests/data/phase-diagram-K30-tol1e-6-dopri.jsonl): the same (K, T) have a transition, and
+    every 1e-9 bracket lies inside the corresponding 1e-6 one. Each point records its
+    tolerance, integrator and version."""
     import json
-    from importlib import resources
+    from pathlib import Path
 
-    text = resources.files("schelling").joinpath("data", "phase-diagram-K30-tol1e-9.jsonl")
-    fine = [json.loads(line) for line in text.read_text().splitlines() if line.strip()]
-    coarse = {(p["K"], p["T"]): p for p in stored_points()}
-    assert len(fine) >= 40
+    path = Path(__file__).parents[1] / "data" / "phase-diagram-K30-tol1e-6-dopri.jsonl"
+    coarse = {(p["K"], p["T"]): p for p in map(json.loads, path.read_text().splitlines())}
+    fine = stored_points()
+    assert sorted((p["K"], p["T"]) for p in fine) == sorted(coarse)
+    assert len(fine) == sum(K // 2 for K in range(3, 31))
     for p in fine:
         q = coarse[(p["K"], p["T"])]
         assert (p["tol"], p["method"], p["strategy"]) == (1e-9, "stiff", "guided")
+        assert q["method"] == "adaptive" and q["tol"] == 1e-6
         assert p["schelling_version"] and p["has_transition"] == q["has_transition"]
         if p["has_transition"]:
             (lo, hi), (qlo, qhi) = p["bracket"], q["bracket"]
-            assert hi - lo <= 1e-9 and max(lo, qlo) < min(hi, qhi)
+            assert 0 < hi - lo <= 1e-9 and qlo <= lo < hi <= qhi

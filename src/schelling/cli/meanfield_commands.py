@@ -227,7 +227,7 @@ def register(parsers: Parsers) -> None:
                         "1 <= T <= K/2", _phase_diagram)
     p.add_argument("--K-max", type=positive_int, default=30)
     p.add_argument("--K-min", type=positive_int, default=3)
-    declared.add_arguments(p, "tol", tol={"default": 1e-6})
+    declared.add_arguments(p, "tol", tol={"default": 1e-9})
     _add_integrator(p)
     add_rule_arguments(p, count_threshold=False, share=False)
     p.add_argument("--workers", type=workers_arg, default=None,

@@ -3,7 +3,7 @@
 The paper (section II) notes that "further numerical results suggest that the conditions
 K >= 3 and T < K/2 are sufficient" for the jamming transition. This figure shows rho_c for every
 3 <= K <= 30 and 1 <= T <= K/2 (the edge T = K/2 included): bisection on the outcome of
-eq. (2) from the well-mixed start, converged adaptive integrator, brackets of width 1e-6
+eq. (2) from the well-mixed start, the stiff integrator (CVODE), brackets of width 1e-9
 (:func:`schelling.studies.phase_diagram.phase_diagram`).
 
 By default the figure is drawn from the data that ship with the package
@@ -33,16 +33,16 @@ if TYPE_CHECKING:
 FIGURE = "phase"
 #: Deterministic (mean field only): the data carry no seed.
 STOCHASTIC = False
-#: The stored data: every 3 <= K <= 30, 1 <= T <= K/2 at bracket width 1e-6.
+#: The stored data: every 3 <= K <= 30, 1 <= T <= K/2 at bracket width 1e-9.
 STORED = "phase-diagram-K30.jsonl"
 STORED_K_MAX = 30
-STORED_TOL = 1e-6
+STORED_TOL = 1e-9
 
 
 @dataclass(frozen=True)
 class Settings:
     """What the phase diagram shows: 3 <= K_min <= K <= K_max, bisection to ``tol``;
-    ``recompute=False`` takes the stored data (K_max <= 30, tol = 1e-6)."""
+    ``recompute=False`` takes the stored data (K_max <= 30, tol = 1e-9)."""
 
     K_min: int = 3
     K_max: int = 30
@@ -91,6 +91,7 @@ def compute(*, quick: bool = False, seed: SeedLike = None, progress: bool | None
     else:
         points = [p for p in stored_points() if s.K_min <= p["K"] <= s.K_max]
         source = f"stored data ({STORED}, schelling {points[0]['schelling_version']})"
+    method = ", ".join(sorted({str(p["method"]) for p in points}))
     Ks = np.arange(s.K_min, s.K_max + 1)
     Ts = np.arange(1, s.K_max // 2 + 1)
     rc = np.full((Ks.size, Ts.size), np.nan)
@@ -112,7 +113,7 @@ def compute(*, quick: bool = False, seed: SeedLike = None, progress: bool | None
         coords={"K": Ks, "T": Ts})
     ds.attrs.update(figure_attrs(
         FIGURE, s, None, preset_name(s, FULL, QUICK),
-        engine="mean field: adaptive Dormand-Prince, bisection on the outcome",
+        engine=f"mean field: {method}, bisection on the outcome",
         caption=f"rho_c(K, T) of eq. (2) for {s.K_min} <= K <= {s.K_max}, 1 <= T <= K/2 "
                 f"(bisection to {s.tol:g}; hatched: no transition); the paper's K = 9, T = 3 "
                 "circled",

@@ -1,6 +1,7 @@
 """The studies: each a declared grid of sweep tasks, run by the one sweep runner, plus an
 analysis that turns the stored results into tables. The figures only draw them.
 
+- :mod:`.finite_size`: at the paper's rho = 0.08, what finite size changes (N = 10^3 ... 2.56e5);
 - :mod:`.finite_cities`: finite cities of Model A near the jamming point (with the single-city
   follower :mod:`schelling.wellmixed.unjamming`);
 - :mod:`.lattice_phases`: the lattice phase diagrams of Gauvin et al.;
@@ -92,12 +93,11 @@ def _fc_settings(quick: bool) -> Any:
 
 
 def _fc_grid(quick: bool) -> list[Any]:
-    from ..seeds import resolve_seed
     from .finite_cities import RHO_C_K9_T3, _sweep_spec
+    from .finite_cities_tables import SEED
 
     s = _fc_settings(quick)
-    seed = resolve_seed(1)
-    return [_sweep_spec(s, N, s.rho_c or RHO_C_K9_T3, seed) for N in s.N]
+    return [_sweep_spec(s, N, s.rho_c or RHO_C_K9_T3, 1 if quick else SEED) for N in s.N]
 
 
 def _fc_analyse(ds: Any) -> dict[str, Table]:
@@ -111,9 +111,37 @@ def _fc_analyse(ds: Any) -> dict[str, Table]:
 
 
 def _fc_run(*, quick: bool, out: Any, workers: int | None, progress: bool | None) -> Any:
+    """The full study draws the shipped cities (docs/data/finite-cities.nc): its seed, and the
+    engine pinned; ``--quick`` a small grid with the default engine."""
     from .finite_cities import compute
+    from .finite_cities_tables import ENGINE, SEED
 
-    return compute(settings=_fc_settings(quick), out=out, workers=workers, progress=progress)
+    if quick:
+        return compute(settings=_fc_settings(quick), out=out, workers=workers,
+                       progress=progress)
+    return compute(settings=_fc_settings(quick), seed=SEED, engine=ENGINE, out=out,
+                   workers=workers, progress=progress)
+
+
+# ---- finite size at rho = 0.08 ----------------------------------------------------------------
+
+
+def _fs_grid(quick: bool) -> list[Any]:
+    from .finite_size import grid
+
+    return grid(quick)
+
+
+def _fs_analyse(summary: Any) -> dict[str, Table]:
+    from .finite_size import table_rows
+
+    return {"sizes": [{k: _clean(v) for k, v in r.items()} for r in table_rows(summary)]}
+
+
+def _fs_run(*, quick: bool, out: Any, workers: int | None, progress: bool | None) -> Any:
+    from .finite_size import compute
+
+    return compute(quick=quick, out=out, workers=workers, progress=progress)
 
 
 # ---- the lattice phase diagram ----------------------------------------------------------------
@@ -219,9 +247,9 @@ def _rv_run(*, quick: bool, out: Any, workers: int | None, progress: bool | None
 def _pd_grid(quick: bool) -> list[Any]:
     from ..sweep import SweepSpec
 
-    K_max = 6 if quick else 30
+    K_max, tol = (6, 1e-6) if quick else (30, 1e-9)
     return [SweepSpec.from_dict({"sweep": {"kind": "wellmixed.jamming_point", "name": f"K{K}"},
-                                 "fixed": {"K": K, "tol": 1e-6},
+                                 "fixed": {"K": K, "tol": tol},
                                  "grid": {"T": list(range(1, K // 2 + 1))}})
             for K in range(3, K_max + 1)]
 
@@ -331,6 +359,8 @@ def _pp_run(*, quick: bool, out: Any, workers: int | None, progress: bool | None
 STUDIES: dict[str, Study] = {s.name: s for s in (
     Study("finite-cities", "Finite cities of Model A near the jamming point",
           _fc_grid, _fc_analyse, _fc_run),
+    Study("finite-size", "Finite size at the paper's rho = 0.08: outcome or timing",
+          _fs_grid, _fs_analyse, _fs_run),
     Study("lattice-phases-gauvin", "The lattice phase diagram of Gauvin et al.",
           _lp_grid, _lp_analyse, _lp_run),
     Study("lattice-jamming", "Where the twin lattice jams, and on other graphs",

@@ -29,7 +29,7 @@ from ..progress import bar
 from ..sweep.runners import current_scheduler, map_calls
 from ..validation import check_meanfield
 from ..wellmixed import WellMixed
-from ..wellmixed.jamming import SCAN_GRID, jamming_point
+from ..wellmixed.jamming import SCAN_GRID, SEARCH_METHOD, jamming_point
 
 
 def grid(K_max: int, K_min: int = 3) -> list[tuple[int, int]]:
@@ -122,7 +122,7 @@ class PhaseDiagram:
                           attrs={"schelling_version": __version__})
 
 
-def phase_diagram(K_max: int = 30, *, tol: float = 1e-6, method: str = "adaptive",
+def phase_diagram(K_max: int = 30, *, tol: float = 1e-9, method: str = SEARCH_METHOD,
                   dt: float = 0.01, workers: int | None = None, store: str | os.PathLike | None
                   = None, K_min: int = 3, progress: bool | None = None,
                   points: Iterable[tuple[int, int]] | None = None,
