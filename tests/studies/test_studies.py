@@ -15,8 +15,8 @@ from schelling.studies import STUDIES
 from schelling.sweep import SweepSpec, run
 from schelling.sweep.tasks import kinds
 
-NAMES = ("finite-cities", "finite-size", "lattice-phases-gauvin", "lattice-jamming", "rule-variants",
-         "phase-diagram", "activation", "patch-patterns")
+NAMES = ("finite-cities", "finite-size", "lattice-phases-gauvin", "lattice-jamming",
+         "rule-variants", "phase-diagram", "activation", "patch-patterns")
 
 
 def test_the_studies_are_named():

@@ -51,10 +51,10 @@ def summarise(ds: xr.Dataset) -> xr.Dataset:
         "below": {"cities": int(below.sum()), "absorbed": int((below & absorbed).sum()),
                   "unjammed": int((below & unjammed).sum()),
                   "undecided": int((below & undecided).sum()),
-                  "last_absorption": float(np.nanmax(
-                      np.where(below & absorbed, runs["run_absorption_time"], np.nan))),
-                  "last_unjamming": float(np.nanmax(
-                      np.where(below & unjammed, runs["run_unjamming_time"], np.nan)))},
+                  "last_absorption": _nanmax(
+                      np.where(below & absorbed, runs["run_absorption_time"], np.nan)),
+                  "last_unjamming": _nanmax(
+                      np.where(below & unjammed, runs["run_unjamming_time"], np.nan))},
     }
     out = ds.drop_vars([k for k in ds.variables if k.startswith("run_") or k == "run"])
     out.attrs["totals"] = json.dumps(totals, sort_keys=True)
@@ -86,7 +86,21 @@ def _size(N: int) -> str:
 
 def _se(value: float, se: float, digits: int = 3) -> str:
     """0.098(3): the standard error in the last digit."""
+    if not math.isfinite(value):
+        return "-"
+    if not math.isfinite(se):
+        return f"{value:.{digits}f}"
     return f"{value:.{digits}f}({round(se * 10**digits):d})"
+
+
+def _nanmax(values: np.ndarray) -> float:
+    values = values[np.isfinite(values)]
+    return float(values.max()) if values.size else math.nan
+
+
+def _nanmin(values: np.ndarray) -> float:
+    values = values[np.isfinite(values)]
+    return float(values.min()) if values.size else math.nan
 
 
 def _p_ci(p: float, lo: float, hi: float) -> str:
@@ -244,7 +258,7 @@ def criterion_text(ds: xr.Dataset, a: dict[str, Any]) -> str:
     N = ds["N"].values
     x_min = ds["x_absorbed_min"].values
     i_min = int(np.nanargmin(x_min))
-    big = np.nanmin(np.where(N >= 1000, x_min, np.nan))
+    big = _nanmin(np.where(N >= 1000, x_min, np.nan))
     at = [nearest_point(ds, n, 0.0) for n in sizes]
     plateau = ", ".join(f"{ds['x_absorbed_mean'].values[i]:.3f} "
                         f"(sd {ds['x_absorbed_sd'].values[i]:.3f}) at N = {_size(n)}"
@@ -261,8 +275,8 @@ def criterion_text(ds: xr.Dataset, a: dict[str, Any]) -> str:
         f"- Lowest x of an absorbed city: {x_min[i_min]:.3f} (N = {_size(int(N[i_min]))}); "
         f"at N >= 1000: {big:.3f}.",
         f"- Mean x of the absorbed cities at the point nearest rho_c: {plateau}.",
-        f"- Spread of x between random starts, x0 sd N^(1/2): {np.nanmin(spread):.3f} to "
-        f"{np.nanmax(spread):.3f} over all points.",
+        f"- Spread of x between random starts, x0 sd N^(1/2): {_nanmin(spread):.3f} to "
+        f"{_nanmax(spread):.3f} over all points.",
         f"- Median transit from `upper` to `lower` at the point nearest rho_c: {transit}.",
     ]
     return "\n".join(lines) + "\n"
