@@ -366,7 +366,11 @@ def sweep_text(root: Path) -> str:
 @_guarded("bench_startup.py", "startup.json")
 def startup_table(root: Path) -> str:
     """Start-up of the command line: median wall and CPU time of a fresh process."""
-    data = _results(root, "startup.json")
+    return _commands_table(root, "startup.json")
+
+
+def _commands_table(root: Path, name: str) -> str:
+    data = _results(root, name)
     base = data.get("baseline")
     head = ["command", "wall", "CPU"] + ([f"wall at {base}", f"CPU at {base}",
                                           "ratio (wall)"] if base else [])
@@ -380,6 +384,18 @@ def startup_table(root: Path) -> str:
         rows.append(cells)
     return (f"Median of {data['repeats']} fresh processes:\n\n" + _table(head, rows) + "\n\n"
             + machine_line(data) + "\n")
+
+
+@_guarded("bench_startup.py --set jamming", "jamming_commands.json")
+def jamming_commands_table(root: Path) -> str:
+    """The jamming point's commands, whole, from the shell prompt (fresh processes)."""
+    return _commands_table(root, "jamming_commands.json")
+
+
+@_guarded("bench_startup.py --set diagram", "phase_diagram_command.json")
+def phase_diagram_command_table(root: Path) -> str:
+    """The (K, T) phase diagram to 1e-9, the whole command on two worker processes."""
+    return _commands_table(root, "phase_diagram_command.json")
 
 
 @_guarded("bench_reproduce.py", "reproduce.json")

@@ -49,6 +49,8 @@ SOURCES: dict[str, str] = {
     "performance.ring": "benchmarks/tables.py:ring_text",
     "performance.sweep": "benchmarks/tables.py:sweep_text",
     "performance.startup": "benchmarks/tables.py:startup_table",
+    "performance.jamming-commands": "benchmarks/tables.py:jamming_commands_table",
+    "performance.phase-diagram-command": "benchmarks/tables.py:phase_diagram_command_table",
     "finite-cities.speed": "benchmarks/tables.py:unjamming_text",
     "reproduce.run-time": "benchmarks/tables.py:reproduce_text",
     "finite-cities.activation": "schelling.studies.activation:page_table",
