@@ -642,6 +642,7 @@ def sweep_spec(settings: PhaseSettings, seed: int) -> Any:
     """The sweep of a phase diagram: kind ``lattice.regime`` over rho x T, ``replicates``
     runs a point; every run's seed follows from ``seed`` and the run's identity alone."""
     from ..sweep import SweepSpec
+    from . import kinds  # noqa: F401  (registers the study's sweep kind)
 
     fixed = {"L": settings.L, "rule": settings.rule, "boundary": settings.boundary,
              "neighbourhood": settings.neighbourhood, "radius": settings.radius,
