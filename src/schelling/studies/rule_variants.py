@@ -177,3 +177,98 @@ def compute(study: str, *, K: int = 9, T: int = 3, tol: float = 1e-8,
 def json_param(ds: xr.Dataset, key: str) -> Any:
     """A setting of the study, from the provenance."""
     return json.loads(ds.attrs["parameters"])[key]
+
+
+# ---- the page's tables: rho_c brackets of every variant, shipped as JSON ---------------------
+#: The shipped brackets (docs/data/rule-variants.json), under the repository's root.
+DATA = "docs/data/rule-variants.json"
+#: The cases of the page's tables: (T_A, T_B) pairs, fractions phi, and T for push moves.
+PAIRS: tuple[tuple[int, int], ...] = ((3, 3), (3, 2), (3, 4), (2, 4))
+PHIS: tuple[float, ...] = (0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5)
+PUSH_TS: tuple[int, ...] = (1, 2, 3, 4)
+#: Where the page quotes x_inf: each tolerance pair at rho = 0.6; the paper's rule and push
+#: moves (T = 3) on the jammed side of the grid and at 0.35 and 0.6.
+ASYMMETRIC_X_RHOS: tuple[float, ...] = (0.6,)
+PUSH_X_RHOS: tuple[float, ...] = (*(r for r in RHO_GRID if r < 0.079), 0.35, 0.6)
+
+
+def _bracket_row(model: WellMixed, tol: float, **labels: Any) -> dict[str, Any]:
+    """One jamming point of eq. (2) by :func:`jamming_point` (its bracket: the last jammed and
+    the first segregated rho actually integrated), with the rule it ran."""
+    jp = jamming_point(model, tol=tol, eigen=False, progress=False)
+    lo, hi = jp.bracket if jp.has_transition else (math.nan, math.nan)
+    return {**labels, "has_transition": bool(jp.has_transition), "rho_c": jp.rho_c,
+            "low": lo, "high": hi, "integrations": jp.integrations, "method": jp.method,
+            "strategy": jp.strategy, "rule": jp.rule, "phi": jp.phi, "note": jp.note}
+
+
+def thaw_rows(ds: xr.Dataset) -> dict[str, Any]:
+    """The thawing times of :func:`compute` ``("thaw")`` as JSON-ready rows, with the study's
+    settings and its fit log t = a + c / tau."""
+    return {"settings": json.loads(ds.attrs["parameters"]),
+            "fit_slope": float(ds.attrs["fit_slope"]),
+            "fit_intercept": float(ds.attrs["fit_intercept"]),
+            "rows": [{"tau": float(tau), "t_segregate": float(t), "steps": int(n)}
+                     for tau, t, n in zip(ds["temperature"].values, ds["t_segregate"].values,
+                                          ds["steps"].values, strict=True)]}
+
+
+def _x_inf_rows(K: int, T: int, pairs: Sequence[Sequence[int]]) -> list[dict[str, Any]]:
+    """x_inf (:func:`x_inf_curve`) where the page quotes it: every pair at
+    :data:`ASYMMETRIC_X_RHOS`, the paper's rule and push moves at threshold T at
+    :data:`PUSH_X_RHOS`."""
+    cases = [({"table": "asymmetric", "T_A": a, "T_B": b},
+              WellMixed(K, rule=rules.threshold(a, b)), ASYMMETRIC_X_RHOS) for a, b in pairs]
+    cases += [({"table": "push", "T": T, "moves": name}, WellMixed(K, rule=rule), PUSH_X_RHOS)
+              for name, rule in (("paper", rules.threshold(T)),
+                                 ("push", rules.push(rules.threshold(T))))]
+    out = []
+    for labels, model, rhos in cases:
+        ds = x_inf_curve(model, list(rhos), progress=False)
+        out += [{**labels, "rho": float(r), "x_inf": float(x), "outcome": str(o)}
+                for r, x, o in zip(ds["rho"].values, ds["x_inf"].values, ds["outcome"].values,
+                                   strict=True)]
+    return out
+
+
+def page_data(*, K: int = 9, T: int = 3, tol: float = 1e-8,
+              pairs: Sequence[Sequence[int]] = PAIRS, phis: Sequence[float] = PHIS,
+              Ts: Sequence[int] = PUSH_TS, thaw: bool = True,
+              progress: bool | None = None) -> dict[str, Any]:
+    """The numbers of the page's tables, every one from eq. (2) from the well-mixed start:
+    the rho_c brackets (bisection to width ``tol``) of asymmetric tolerances (T_A, T_B), of
+    unequal groups phi at threshold T, and of push moves beside the paper's rule for each T
+    of ``Ts``; and (``thaw``) the thawing times of logit moves (:func:`compute` ``"thaw"``,
+    its defaults). A dict with the provenance (version, method, tol) and one entry per
+    table (JSON-ready)."""
+    cases: list[tuple[str, WellMixed, dict[str, Any]]] = []
+    cases += [("asymmetric", WellMixed(K, rule=rules.threshold(a, b)), {"T_A": a, "T_B": b})
+              for a, b in pairs]
+    cases += [("phi", WellMixed(K, T, phi=p), {"phi": p}) for p in phis]
+    cases += [("push", WellMixed(K, rule=make(t)), {"T": t, "moves": name})
+              for t in Ts for name, make in (("paper", rules.threshold),
+                                             ("push", lambda t: rules.push(rules.threshold(t))))]
+    out: dict[str, Any] = {"asymmetric": [], "phi": [], "push": []}
+    with bar(total=len(cases), desc="rho_c of the rule variants", enabled=progress,
+             unit="point") as pb:
+        for table, model, labels in cases:
+            out[table].append(_bracket_row(model, tol, **labels))
+            pb.update(1)
+    out["x_inf"] = _x_inf_rows(K, T, pairs)
+    if thaw:
+        out["thaw"] = thaw_rows(compute("thaw", K=K, T=T, progress=progress))
+    rows = [r for key in ("asymmetric", "phi", "push") for r in out[key]]
+    methods = ", ".join(sorted({r["method"] for r in rows}))
+    strategies = ", ".join(sorted({r["strategy"] for r in rows}))
+    attrs = provenance(model="wellmixed.meanfield", parameters={"K": K, "T": T, "tol": tol},
+                       engine=f"jamming_point (method {methods}, strategy {strategies}) and "
+                              "meanfield.integrate, eq. (2) from the well-mixed start")
+    return {"provenance": {**attrs, "parameters": json.loads(attrs["parameters"])}, **out}
+
+
+def write(result: dict[str, Any], path: str) -> str:
+    """Save :func:`page_data` as JSON (sorted keys, readable)."""
+    with open(path, "w", encoding="utf-8") as fh:
+        json.dump(result, fh, indent=1, sort_keys=True)
+        fh.write("\n")
+    return path
