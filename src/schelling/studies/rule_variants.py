@@ -233,12 +233,13 @@ def _x_inf_rows(K: int, T: int, pairs: Sequence[Sequence[int]]) -> list[dict[str
 
 def page_data(*, K: int = 9, T: int = 3, tol: float = 1e-8,
               pairs: Sequence[Sequence[int]] = PAIRS, phis: Sequence[float] = PHIS,
-              Ts: Sequence[int] = PUSH_TS, thaw: bool = True,
+              Ts: Sequence[int] = PUSH_TS, x_inf: bool = True, thaw: bool = True,
               progress: bool | None = None) -> dict[str, Any]:
     """The numbers of the page's tables, every one from eq. (2) from the well-mixed start:
     the rho_c brackets (bisection to width ``tol``) of asymmetric tolerances (T_A, T_B), of
     unequal groups phi at threshold T, and of push moves beside the paper's rule for each T
-    of ``Ts``; and (``thaw``) the thawing times of logit moves (:func:`compute` ``"thaw"``,
+    of ``Ts``; (``x_inf``) x_inf where the page quotes it (:func:`_x_inf_rows`); and
+    (``thaw``) the thawing times of logit moves (:func:`compute` ``"thaw"``,
     its defaults). A dict with the provenance (version, method, tol) and one entry per
     table (JSON-ready)."""
     cases: list[tuple[str, WellMixed, dict[str, Any]]] = []
@@ -254,7 +255,8 @@ def page_data(*, K: int = 9, T: int = 3, tol: float = 1e-8,
         for table, model, labels in cases:
             out[table].append(_bracket_row(model, tol, **labels))
             pb.update(1)
-    out["x_inf"] = _x_inf_rows(K, T, pairs)
+    if x_inf:
+        out["x_inf"] = _x_inf_rows(K, T, pairs)
     if thaw:
         out["thaw"] = thaw_rows(compute("thaw", K=K, T=T, progress=progress))
     rows = [r for key in ("asymmetric", "phi", "push") for r in out[key]]
