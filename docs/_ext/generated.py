@@ -77,6 +77,7 @@ SOURCES: dict[str, str] = {
     "rules.phi": "schelling.studies.rule_variants_tables:phi_region",
     "rules.thaw": "schelling.studies.rule_variants_tables:thaw_region",
     "rules.push": "schelling.studies.rule_variants_tables:push_region",
+    "lattice-rules.example": "schelling.studies.lattice_rules_tables:example_region",
     "patch-patterns.rates": "schelling.studies.patch_patterns:rates_table",
     "patch-patterns.order": "schelling.studies.patch_patterns:order_table",
     "patch-patterns.chicago": "schelling.studies.patch_patterns:chicago_table",
