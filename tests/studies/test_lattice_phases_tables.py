@@ -136,3 +136,16 @@ def test_the_geometry_sentence_checks_the_fall_with_clustering(tmp_path):
         ds["graph_rho_c"].values[g] = 0.19  # above the random graph's 0.1677
 
     assert "not at every step" in tables.geometry_region(_copy_nc(tmp_path, tables.TWIN, bump))
+
+
+def test_the_t_s_sentence_counts_the_runs_either_side(tmp_path):
+    shipped = tables.t_s_line_region(ROOT)
+    assert "up to 0.35" in shipped and "except 2 of 20 mixed at 5/7 for rho = 0.35" in shipped
+    assert "rho_s = 0.381 +- 0.005" in shipped
+
+    def clean(ds):
+        i, j = _point(ds, 0.35, 5 / 7)
+        ds["n_mixed"].values[i, j], ds["n_segregated"].values[i, j] = 0, 20
+
+    changed = tables.t_s_line_region(_copy_nc(tmp_path, tables.DIAGRAM, clean))
+    assert "except" not in changed and "up to 0.35" in changed

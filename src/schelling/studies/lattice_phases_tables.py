@@ -397,3 +397,51 @@ def _geometry_sentence(ds: xr.Dataset, rows: Sequence[Mapping[str, Any]]) -> str
              f"against {_pm(float(lat['rho_c']), float(lat['rho_c_err']), 4)} at L = {L_near}, "
              f"periodic).")
     return text
+
+
+# ---- T_s, the segregated -> mixed line, against theirs -----------------------------------------
+
+
+def t_s_line_region(root: str | os.PathLike[str]) -> str:
+    """Where T_s lies at each density (between two scanned tolerances), the runs that break
+    the rule below their 5/7-3/4, the agreement with their Fig. 3, and rho_s at 5/7."""
+    ds = _open(root, DIAGRAM)
+    lo_T, hi_T = GAUVIN_T_S
+    labels = [str(v) for v in ds["T_label"].values]
+    j_lo, j_hi = labels.index(lo_T), labels.index(hi_T)
+    steps = [(float(rho), tolerance_label(b), tolerance_label(a))
+             for rho, b, a in zip(ds["rho"].values, ds["T_s_before"].values,
+                                  ds["T_s_step"].values, strict=True) if np.isfinite(a)]
+    theirs = [i for i, (_, b, a) in enumerate(steps) if (b, a) == (lo_T, hi_T)]
+    k = next((n for n in range(len(steps)) if n not in theirs), len(steps))  # first other
+    up_to = steps[k - 1][0] if k else None
+    exceptions = []
+    for i in range(k):
+        n = int(ds["n_runs"].values[i, j_lo])
+        odd = [(f"{int(ds[f'n_{what}'].values[i, j])} of {n} {what} at {T}")
+               for what, j, T in (("mixed", j_lo, lo_T), ("frozen", j_lo, lo_T),
+                                  ("segregated", j_hi, hi_T), ("frozen", j_hi, hi_T))
+               if int(ds[f"n_{what}"].values[i, j])]
+        exceptions += [f"{o} for rho = {steps[i][0]:g}" for o in odd]
+    compared = [r for r in json.loads(ds.attrs["comparison"]) if r["line"] == "T_s"]
+    agree = sum(bool(r["agree"]) for r in compared)
+    text = (f"**The segregated -> mixed line T_s** lies between {lo_T} and {hi_T} at every "
+            f"density up to {up_to:g} (every run segregated at {lo_T}, every run mixed at "
+            f"{hi_T}" + (", except " + "; ".join(exceptions) if exceptions else "") + "): "
+            f"in agreement with theirs at {agree} of the {len(compared)} densities of their "
+            f"Fig. 3." if up_to is not None else
+            f"**The segregated -> mixed line T_s** is not between {lo_T} and {hi_T} at the "
+            f"lowest density.")
+    rest: dict[tuple[str, str], list[float]] = {}
+    for rho, b, a in steps[k:]:
+        rest.setdefault((b, a), []).append(rho)
+    if rest:
+        text += " Above, it moves down: " + ", ".join(
+            f"between {b} and {a} at rho = {' and '.join(f'{r:.2f}' for r in rhos)}"
+            for (b, a), rhos in rest.items())
+    j = int(np.flatnonzero(np.isclose(ds["T"].values, float(Fraction(lo_T))))[0])
+    rho_s, err = float(ds["rho_s"].values[j]), float(ds["rho_s_err"].values[j])
+    if math.isfinite(rho_s):
+        text += (f" (the mixed fraction at {lo_T} crosses 1/2 at rho_s = "
+                 f"{_pm(rho_s, err, 3)})")
+    return text + ".\n"
