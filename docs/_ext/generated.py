@@ -74,6 +74,8 @@ SOURCES: dict[str, str] = {
     "lattice-phases.twin-fit": "schelling.studies.lattice_phases_tables:twin_fit_region",
     "lattice-phases.geometry": "schelling.studies.lattice_phases_tables:geometry_region",
     "lattice-phases.t-s-line": "schelling.studies.lattice_phases_tables:t_s_line_region",
+    "lattice-phases.t-f-nature": "schelling.studies.lattice_phases_tables:t_f_nature_region",
+    "lattice-phases.t-s-nature": "schelling.studies.lattice_phases_tables:t_s_nature_region",
     "rules.asymmetric": "schelling.studies.rule_variants_tables:asymmetric_region",
     "rules.phi": "schelling.studies.rule_variants_tables:phi_region",
     "rules.thaw": "schelling.studies.rule_variants_tables:thaw_region",

@@ -149,3 +149,19 @@ def test_the_t_s_sentence_counts_the_runs_either_side(tmp_path):
 
     changed = tables.t_s_line_region(_copy_nc(tmp_path, tables.DIAGRAM, clean))
     assert "except" not in changed and "up to 0.35" in changed
+
+
+def test_the_nature_sentences_follow_the_transitions(tmp_path):
+    assert "(rho = 0.06, 0.12, 0.16, 0.23, 0.26, 0.35)" in tables.t_f_nature_region(ROOT)
+    assert "to 0.40-0.85 at T_f" in tables.t_f_nature_region(ROOT)
+    assert "abrupt for rho <= 0.20 (62-87%" in tables.t_s_nature_region(ROOT)
+
+    def change(ds):
+        i = _point(ds, 0.06, 0.5)[0]
+        ds["T_f_coexistence"].values[i] = 0
+        k = _point(ds, 0.23, 0.5)[0]
+        ds["T_s_nature"].values[k] = "abrupt"
+
+    root = _copy_nc(tmp_path, tables.DIAGRAM, change)
+    assert "(rho = 0.12, 0.16, 0.23, 0.26, 0.35)" in tables.t_f_nature_region(root)
+    assert "abrupt for rho <= 0.23" in tables.t_s_nature_region(root)

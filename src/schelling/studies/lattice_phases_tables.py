@@ -445,3 +445,75 @@ def t_s_line_region(root: str | os.PathLike[str]) -> str:
         text += (f" (the mixed fraction at {lo_T} crosses 1/2 at rho_s = "
                  f"{_pm(rho_s, err, 3)})")
     return text + ".\n"
+
+
+# ---- abrupt or continuous -------------------------------------------------------------------
+
+
+def _range(values: Sequence[float], digits: int = 2) -> str:
+    lo, hi = min(values), max(values)
+    return f"{lo:.{digits}f}" if f"{lo:.{digits}f}" == f"{hi:.{digits}f}" else \
+        f"{lo:.{digits}f}-{hi:.{digits}f}"
+
+
+def t_f_nature_region(root: str | os.PathLike[str]) -> str:
+    """T_f's nature at every density (:func:`~schelling.studies.lattice_phases.transitions`):
+    <s> either side of the step, and the densities where the runs form two populations."""
+    ds = _open(root, DIAGRAM)
+    Ts = np.asarray(ds["T"].values, dtype=float)
+    rows = []
+    for i, rho in enumerate(ds["rho"].values):
+        if str(ds["T_f_nature"].values[i]) == "none":
+            continue
+        k = int(np.flatnonzero(np.isclose(Ts, ds["T_f_step"].values[i]))[0])
+        rows.append({"rho": float(rho), "nature": str(ds["T_f_nature"].values[i]),
+                     "two": bool(ds["T_f_coexistence"].values[i]),
+                     "before": float(ds["s_mean"].values[i, k - 1]),
+                     "at": float(ds["s_mean"].values[i, k]),
+                     "random": float(ds["s_initial"].values[i, k - 1])})
+    natures = {r["nature"] for r in rows}
+    top = max(r["rho"] for r in rows)
+    clean = [r for r in rows if not r["two"]]
+    two = [f"{r['rho']:g}" for r in rows if r["two"]]
+    if natures != {"abrupt"}:
+        return ("**Abrupt or continuous.** T_f is abrupt at rho = "
+                + ", ".join(f"{r['rho']:g}" for r in rows if r["nature"] == "abrupt")
+                + " and continuous at rho = "
+                + ", ".join(f"{r['rho']:g}" for r in rows if r["nature"] != "abrupt") + ".\n")
+    text = (f"**Abrupt or continuous.** T_f is abrupt at every density where there is one "
+            f"(rho <= {top:.2f}): <s> jumps in one step "
+             f"from near its random value (s of the random city "
+             f"{_range([r['random'] for r in rows])}; <s> just below T_f "
+             f"{_range([r['before'] for r in clean])} where the runs form one population) to "
+             f"{_range([r['at'] for r in rows])} at T_f")
+    if two:
+        text += (f", and where one tolerance holds both kinds of runs (rho = {', '.join(two)})"
+                 f" they form two populations of s: coexistence, a discontinuous transition")
+    return text + ".\n"
+
+
+def t_s_nature_region(root: str | os.PathLike[str]) -> str:
+    """Where T_s is abrupt (the share of <s>'s fall in its largest step) and where it is
+    continuous, with the fall of <s> at rho = 0.30 as an example."""
+    ds = _open(root, DIAGRAM)
+    rows = [(float(r), str(n), float(j), bool(c)) for r, n, j, c in
+            zip(ds["rho"].values, ds["T_s_nature"].values, ds["T_s_jump"].values,
+                ds["T_s_coexistence"].values, strict=True) if str(n) != "none"]
+    abrupt = [r for r in rows if r[1] == "abrupt"]
+    cont = [r for r in rows if r[1] == "continuous"]
+    split = max((r[0] for r in abrupt), default=None)
+    ordered = split is not None and all(r[0] > split for r in cont)
+    if not ordered:
+        return ("T_s is abrupt at rho = " + ", ".join(f"{r[0]:g}" for r in abrupt)
+                + " and continuous at rho = " + ", ".join(f"{r[0]:g}" for r in cont) + ".\n")
+    labels = [str(v) for v in ds["T_label"].values]
+    i = int(np.flatnonzero(np.isclose(ds["rho"].values, 0.30))[0])
+    shown = ("5/8", "2/3", "5/7", "3/4")
+    s = [f"{float(ds['s_mean'].values[i, labels.index(T)]):.2f}" for T in shown]
+    text = (f"T_s is abrupt for rho <= {split:.2f} ({_range([100 * r[2] for r in abrupt], 0)}% "
+            f"of the fall in one step) and continuous for rho >= {min(r[0] for r in cont):.2f}"
+            f": <s> falls over several tolerances (rho = 0.30: {', '.join(s)} at "
+            f"{', '.join(shown)})")
+    if not any(r[3] for r in rows):
+        text += ", and no density shows two populations of runs at T_s"
+    return text + ".\n"
