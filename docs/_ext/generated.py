@@ -54,6 +54,7 @@ SOURCES: dict[str, str] = {
     "finite-cities.speed": "benchmarks/tables.py:unjamming_text",
     "reproduce.run-time": "benchmarks/tables.py:reproduce_text",
     "finite-cities.activation": "schelling.studies.activation:page_table",
+    "finite-cities.in-short": "schelling.studies.finite_cities_tables:in_short_text",
     "finite-cities.criterion": "schelling.studies.finite_cities_tables:criterion_region",
     "finite-cities.agreement": "schelling.studies.finite_cities_tables:agreement_region",
     "finite-cities.transition": "schelling.studies.finite_cities_tables:transition_region",

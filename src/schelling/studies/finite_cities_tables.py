@@ -316,3 +316,92 @@ transition_region = page_table("transition")
 collapse_region = page_table("collapse")
 below_region = page_table("below")
 at_rho_c_region = page_table("at-rho-c")
+
+
+# ---- the page's summary ---------------------------------------------------------------------
+
+
+def _ci(e: dict[str, Any], digits: int = 3) -> str:
+    return f"{e['value']:.{digits}f} [{e['ci'][0]:.{digits}f}, {e['ci'][1]:.{digits}f}]"
+
+
+def _in_short_start(ds: xr.Dataset, a: dict[str, Any]) -> str:
+    sizes = _sizes(ds)
+    near = [a["agreement"][str(N)]["agreement_near"] for N in sizes]
+    values = [e["value"] for e in near]
+    fits = [a["transition"][str(N)] for N in sizes]
+    w_obs = np.mean([f["observed"]["w"] for f in fits])
+    w_start = np.mean([f["predicted"]["w"] for f in fits])
+    return (f"1. *How much the start decides.* A city's own start, integrated with eq. (2), "
+            f"predicts its fate for {min(values):.0%}-{max(values):.0%} of the cities near the "
+            f"transition (|u| <= 0.2) over N = {_size(sizes[0])} to {_size(sizes[-1])} "
+            f"({_ci(near[0])} at N = {_size(sizes[0])}, {_ci(near[-1])} at "
+            f"N = {_size(sizes[-1])}). Measured as widths of the transition in "
+            f"u = (rho - rho_c) N^(1/2), the start's width is {w_start:.3f} against the "
+            f"cities' {w_obs:.3f} (means over N), a share (w_start/w)^2 = "
+            f"{(w_start / w_obs) ** 2:.2f} of the spread.")
+
+
+def _in_short_collapse(a: dict[str, Any]) -> str:
+    c, scan, m = a["collapse"], a["exponent_scan"], a["midpoint_scaling"]
+    shifted = a["collapse_shifted"]["a=1/2, b=2/3"]
+    text = (f"2. *The collapse.* Collapse residual {c['1/2']['quality']:.1f} for (rho - rho_c) "
+            f"N^(1/2) against {c['2/3']['quality']:.1f} for N^(2/3) (about 1 is a collapse "
+            f"within the error bars); the best exponent is {scan['best']:.2f} "
+            f"[{scan['best_ci'][0]:.2f}, {scan['best_ci'][1]:.2f}]. With the midpoint shift "
+            f"c N^(-2/3) the N^(1/2) collapse has residual {shifted['quality']:.2f}.")
+    if m:
+        text += f" The midpoint itself falls like N^(-{m['b']:.3f} +- {m['b_stderr']:.3f})."
+    return text
+
+
+def _in_short_below(ds: xr.Dataset, activation: dict[str, Any]) -> str:
+    t = json.loads(ds.attrs["totals"])["below"]
+    cmp, fits = activation["comparison"], {f["model"]: f for f in activation["fits"]}
+    act, tail = fits["activation"], fits["Gaussian tail"]
+    loo = [r["delta_aic"] for r in cmp["leave_one_out"]]
+    cities = sum(r["cities"] for r in activation["rows"])
+    return (f"3. *Below rho_c a finite city is absorbed, after which it cannot unjam.* Of "
+            f"{t['cities']} cities below rho_c in the main study, {t['absorbed']} were absorbed "
+            f"(the last at t = {t['last_absorption']:.0f}) and {t['unjammed']} unjammed; "
+            f"{t['undecided']} were undecided at t_max. Whether the chance to unjam first falls "
+            f"like exp(-c N) (activation) or as the Gaussian tail of the transition, a separate "
+            f"run of {cities} cities at three fixed distances below rho_c cannot tell: "
+            f"activation's deviance is {act['deviance']:.1f} for {act['dof']} dof "
+            f"(p = {act['p_deviance']:.2f}), the tail's {tail['deviance']:.1f} for "
+            f"{tail['dof']} (p = {tail['p_deviance']:.3f}); AIC(activation) - AIC(tail) = "
+            f"{cmp['delta_aic']:.1f}, and {min(loo):+.1f} to {max(loo):+.1f} with any one "
+            f"point left out; the parametric bootstrap finds the observed likelihood ratio "
+            f"unusual under either law (p = {cmp['p_if_tail']:.3f} if the tail were true, "
+            f"{cmp['p_if_activation']:.3f} if activation were); section 3, *Activation*.")
+
+
+def _in_short_at_rho_c(ds: xr.Dataset, a: dict[str, Any]) -> str:
+    sizes = _sizes(ds)
+    g = a["median_growth"]
+    at = [a["at_rho_c"][str(N)] for N in sizes]
+    p = [e["p_unjam"] for e in at]
+    text = (f"4. *At rho_c the median unjamming time grows like N^({g['slope']:.2f} +- "
+            f"{g['slope_stderr']:.2f})*, from {at[0]['median_unjammed']:.0f} at "
+            f"N = {_size(sizes[0])} to {at[-1]['median_unjammed']:.0f} at "
+            f"N = {_size(sizes[-1])}.")
+    if "offset_slope" in g:
+        text += (f" With an N-independent offset left free, the exponent is "
+                 f"{g['offset_slope']:.2f} +- {g['offset_slope_stderr']:.2f}.")
+    if max(p) < 0.5:
+        text += (f" Fewer than half the cities unjam at rho_c at any N (P_unjam "
+                 f"{min(p):.2f}-{max(p):.2f}), so the median over all cities does not exist "
+                 f"there.")
+    return text
+
+
+def in_short_text(root: str | Path = ".") -> str:
+    """The page's summary, its numbers from the shipped summaries of this study and of the
+    activation study (docs/data/activation.json)."""
+    from . import activation as _activation
+
+    ds = load_summary(Path(root) / DATA)
+    a = json.loads(ds.attrs["analysis"])
+    act = _activation.analysis(_activation.load_summary(Path(root) / _activation.DATA))
+    return "\n".join([_in_short_start(ds, a), _in_short_collapse(a), _in_short_below(ds, act),
+                      _in_short_at_rho_c(ds, a)]) + "\n"
