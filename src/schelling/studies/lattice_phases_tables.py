@@ -8,6 +8,9 @@ Markdown of one generated region:
   that :func:`schelling.studies.lattice_phases.compare_with_gauvin` stored in the diagram,
   ``docs/images/lattice-phases-gauvin.nc``, with the check at their 100 runs) and the same
   line along rho (``rho_f``, :func:`~schelling.studies.lattice_phases.density_crossings`);
+- :func:`t_s_line_region`, :func:`t_f_nature_region`, :func:`t_s_nature_region`: where T_s
+  lies against theirs, and whether each line is abrupt or continuous (the diagram's
+  :func:`~schelling.studies.lattice_phases.transitions`);
 - :func:`s_long_region`: <s> at T = 5/7 and 3/4, the diagram's runs beside runs 15 times
   longer (``docs/data/lattice-phases-long-s.json``, made by :func:`measure_long_s`);
 - :func:`twin_region`, :func:`geometry_region`: rho_c(L) of the twin lattice, its
