@@ -1,23 +1,34 @@
-"""Speed of the explorer (schelling explore), measured in a real headless Chromium.
+"""Speed of the explorer (schelling explore) in a real headless Chromium: frames of before and now.
 
-The server is ``schelling explore`` itself, in a process of its own. For the lattice (twin
-rule, rho = 0.2) at L = 200, 500 and 1000, played as fast as it goes:
+Two servers, each ``schelling explore`` in a process of its own: one sends the frames of
+before (a byte a pixel, or positions and codes of the pixels that changed; the private switch
+``SCHELLING_EXPLORE_LEGACY_FRAMES=1`` keeps that path for this benchmark), the other the frames
+of now (packed at two bits a pixel, or the pixels that changed when that is smaller:
+``schelling.explore.frames``). For the lattice (twin rule, rho = 0.2) at L = 200, 500 and 1000,
+played as fast as it goes, each repeat measures, for both servers in turn (the order swapped
+every repeat, so that both see the same load):
 
-1. frames per second the page draws while the simulation runs (counted by the page itself).
-   Targets: >= 30 at L = 500, >= 15 at L = 1000.
-2. the simulation's attempts per second while viewed, against the same run with nobody
-   watching (a websocket client that never acknowledges a frame, so the server sends none
-   after the first). Target: viewed >= 70% of unwatched.
-3. for scale, the bare engine in this process: :class:`LatticeStepper` advanced in chunks,
-   with no observation and no server.
+1. *viewed*: the page plays; it counts the frames it draws (frames per second), the server the
+   attempts it simulates and the frames it sends;
+2. *unwatched*: the same run with a websocket client that never acknowledges a frame (the
+   server sends none after the first).
 
-Viewed and unwatched runs are measured in alternation (``--repeats`` pairs of ``--seconds``
-each, after a second's warm-up) and the medians reported, so that both see the same load on a
-shared machine; the absolute numbers depend on that load, the ratios less so. The page runs
-in Playwright's Chromium, whose driver also spends CPU on every frame: a real browser spends
-less. "sim share" is the fraction of the wall time the server spends inside the engine.
+The ratio viewed / unwatched is taken pair by pair (a viewed run and the unwatched run right
+after it) and the median reported: on a shared machine the absolute rates follow its load, the
+ratios much less. Rates are timed on the server's clock (``stats.clock``) from the state that
+answers "play" to the state that answers "pause", so the time the messages take to travel is
+not counted as time played (the ratio on the client's clock, which counts it, is recorded too,
+``ratio_client_wall``). "sim share" is the fraction of that time the server spends in the engine.
+While the page watches, the CPU of the browser's processes (Chromium and Playwright's driver,
+which gets every websocket frame through the DevTools protocol: a browser nobody drives spends
+less) is recorded in cores, and over the whole run the CPU the machine's other processes used
+(``other_cores``, the load the measurements shared the machine with; needs psutil).
 
-    python benchmarks/bench_explore.py [--quick] [--seconds 4] [--repeats 3]
+For scale, the bare engine in this process: :class:`LatticeStepper` advanced in chunks, with no
+observation and no server.
+
+    python benchmarks/bench_explore.py [--quick] [--seconds 4] [--repeats 3] [--L 1000]
+                                       [--load-note "what else ran"]
 
 Prints a table; writes benchmarks/results/bench_explore.json.
 """
@@ -33,6 +44,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 from websockets.sync.client import connect
 
@@ -42,6 +54,13 @@ from schelling.lattice import Lattice
 from schelling.lattice.stepper import LatticeStepper
 
 RHO = 0.2
+#: the two frame paths: name -> environment of its server
+PATHS = {"before": {"SCHELLING_EXPLORE_LEGACY_FRAMES": "1"}, "now": {}}
+
+try:
+    import psutil
+except ImportError:  # pragma: no cover - the CPU columns are left out
+    psutil = None
 
 
 def setup_message(L: int) -> str:
@@ -49,22 +68,57 @@ def setup_message(L: int) -> str:
                        "params": {"L": L, "rho": RHO, "seed": 1}})
 
 
-def viewed(page, seconds: float) -> dict:
-    """Play flat out with the page watching; measure after a second's warm-up."""
-    def pause() -> dict:
-        page.evaluate('explorer.send({type: "pause"})')
-        page.wait_for_function("!explorer.state.playing")
-        return page.evaluate("[explorer.state.stats, explorer.framesDrawn]")
+def _cpu(pids: list[int]) -> float:
+    """CPU seconds used so far by the processes ``pids`` (those still there)."""
+    total = 0.0
+    for pid in pids:
+        try:
+            t = psutil.Process(pid).cpu_times()
+        except psutil.Error:
+            continue
+        total += t.user + t.system
+    return total
 
-    page.evaluate('explorer.send({type: "play"})')
+
+def browser_pids(servers: list[int]) -> list[int]:
+    """This process's descendants but the servers (and theirs): Chromium and its driver."""
+    if psutil is None:
+        return []
+    skip = set(servers)
+    for pid in servers:
+        skip |= {c.pid for c in psutil.Process(pid).children(recursive=True)}
+    return [c.pid for c in psutil.Process().children(recursive=True) if c.pid not in skip]
+
+
+def _rates(s0: dict, s1: dict, wall: float) -> dict:
+    clock = s1["clock"] - s0["clock"]
+    return {"attempts_per_s": (s1["steps_run"] - s0["steps_run"]) / clock,
+            "compute_share": (s1["compute_seconds"] - s0["compute_seconds"]) / clock,
+            "frames_sent_per_s": (s1["frame"] - s0["frame"]) / clock,
+            "seconds": clock, "client_attempts_per_s": (s1["steps_run"] - s0["steps_run"]) / wall}
+
+
+def viewed(page, seconds: float, pids: list[int]) -> dict:
+    """Play flat out with the page watching, after a second's warm-up."""
+    def turn(kind: str) -> tuple[dict, int, float]:
+        """Send play or pause; the stats of the state that answers it, the frames drawn."""
+        page.evaluate(f'explorer.send({{type: "{kind}"}})')
+        page.wait_for_function(("" if kind == "play" else "!") + "explorer.state.playing",
+                               polling=10)
+        return page.evaluate("[explorer.state.stats, explorer.framesDrawn, performance.now()]")
+
+    turn("play")
     time.sleep(1.0)
-    (s0, f0), w0 = pause(), time.perf_counter()
-    page.evaluate('explorer.send({type: "play"})')
+    turn("pause")
+    c0, w0 = _cpu(pids) if pids else 0.0, time.perf_counter()
+    s0, f0, p0 = turn("play")
     time.sleep(seconds)
-    (s1, f1), w1 = pause(), time.perf_counter()
-    wall = w1 - w0
-    return {"fps": (f1 - f0) / wall, "attempts_per_s": (s1["steps_run"] - s0["steps_run"]) / wall,
-            "compute_share": (s1["compute_seconds"] - s0["compute_seconds"]) / wall}
+    s1, f1, p1 = turn("pause")
+    w1 = time.perf_counter()
+    out = _rates(s0, s1, w1 - w0)
+    out["fps"] = (f1 - f0) / ((p1 - p0) / 1e3)
+    out["browser_cores"] = (_cpu(pids) - c0) / (w1 - w0) if pids else None
+    return out
 
 
 def unwatched(url: str, L: int, seconds: float) -> dict:
@@ -84,13 +138,13 @@ def unwatched(url: str, L: int, seconds: float) -> dict:
         ws.send('{"type": "speed", "value": 0}')
         state(True, type="play")
         time.sleep(1.0)
-        s0, w0 = state(False, type="pause")["stats"], time.perf_counter()
-        state(True, type="play")
+        state(False, type="pause")
+        w0 = time.perf_counter()
+        s0 = state(True, type="play")["stats"]
         time.sleep(seconds)
-        s1, w1 = state(False, type="pause")["stats"], time.perf_counter()
-    wall = w1 - w0
-    return {"attempts_per_s": (s1["steps_run"] - s0["steps_run"]) / wall,
-            "compute_share": (s1["compute_seconds"] - s0["compute_seconds"]) / wall}
+        s1 = state(False, type="pause")["stats"]
+        w1 = time.perf_counter()
+    return _rates(s0, s1, w1 - w0)
 
 
 def bare(L: int, seconds: float) -> float:
@@ -105,10 +159,10 @@ def bare(L: int, seconds: float) -> float:
     return n / (time.perf_counter() - start)
 
 
-def start_server() -> tuple[subprocess.Popen, str]:
+def start_server(env: dict[str, str]) -> tuple[subprocess.Popen, str]:
     proc = subprocess.Popen([sys.executable, "-m", "schelling.cli", "explore", "--no-browser",
                              "--port", "0"], stdout=subprocess.PIPE, text=True,
-                            env={**os.environ, "PYTHONUNBUFFERED": "1"})
+                            env={**os.environ, "PYTHONUNBUFFERED": "1", **env})
     line = proc.stdout.readline()
     if not line.startswith("schelling explore: http"):
         proc.kill()
@@ -116,36 +170,90 @@ def start_server() -> tuple[subprocess.Popen, str]:
     return proc, line.split()[2]
 
 
-def measure(url: str, L: int, seconds: float, repeats: int, chromium) -> dict:
+def open_page(chromium, url: str, L: int):
     page = chromium.new_page(viewport={"width": 1400, "height": 1000})
     page.goto(url)
     page.wait_for_function("window.explorer && window.explorer.framesDrawn > 0")
+    set_L(page, L)
+    return page
+
+
+def set_L(page, L: int) -> None:
     page.evaluate(f"explorer.send({setup_message(L)})")
     page.wait_for_function(f"explorer.lastFrame && explorer.lastFrame.width === {L}")
     page.evaluate('explorer.send({type: "speed", value: 0})')
-    pairs = []
-    for _ in range(repeats):  # alternate, so that both see the same load
-        pairs.append((viewed(page, seconds), unwatched(url, L, seconds)))
-    page.close()
+
+
+def summary(pairs: list[tuple[dict, dict]]) -> dict[str, Any]:
+    """Medians over the viewed / unwatched pairs of one path."""
     med = statistics.median
     ratios = sorted(v["attempts_per_s"] / u["attempts_per_s"] for v, u in pairs)
+    cores = [v["browser_cores"] for v, _ in pairs if v["browser_cores"] is not None]
     return {
-        "L": L, "repeats": repeats,
         "fps": med([v["fps"] for v, _ in pairs]), "fps_all": [v["fps"] for v, _ in pairs],
+        "frames_sent_per_s": med([v["frames_sent_per_s"] for v, _ in pairs]),
         "viewed_attempts_per_s": med([v["attempts_per_s"] for v, _ in pairs]),
         "unwatched_attempts_per_s": med([u["attempts_per_s"] for _, u in pairs]),
-        "bare_attempts_per_s": bare(L, seconds),
         "viewed_over_unwatched": med(ratios), "ratios": ratios,
+        "ratio_client_wall": med([v["client_attempts_per_s"] / u["client_attempts_per_s"]
+                                  for v, u in pairs]),
         "viewed_compute_share": med([v["compute_share"] for v, _ in pairs]),
-        "unwatched_compute_share": med([u["compute_share"] for _, u in pairs])}
+        "unwatched_compute_share": med([u["compute_share"] for _, u in pairs]),
+        "browser_cores": med(cores) if cores else None,
+        "pairs": [{"viewed": v, "unwatched": u} for v, u in pairs]}
+
+
+def measure(servers: dict[str, str], pages: dict, L: int, seconds: float, repeats: int,
+            pids: list[int]) -> dict:
+    for page in pages.values():
+        set_L(page, L)
+    pairs: dict[str, list] = {name: [] for name in servers}
+    for r in range(repeats):
+        order = list(servers) if r % 2 == 0 else list(servers)[::-1]
+        for name in order:
+            pairs[name].append((viewed(pages[name], seconds, pids),
+                                unwatched(servers[name], L, seconds)))
+    return {"L": L, "repeats": repeats, "bare_attempts_per_s": bare(L, seconds),
+            "paths": {name: summary(p) for name, p in pairs.items()}}
+
+
+class MachineLoad:
+    """The CPU the machine's other processes use while the benchmark runs (psutil)."""
+
+    def __init__(self) -> None:
+        self.ok = psutil is not None
+        if self.ok:
+            self.t0, self.busy0, self.ours0 = time.perf_counter(), self._busy(), self._ours()
+
+    @staticmethod
+    def _busy() -> float:
+        t = psutil.cpu_times()
+        return sum(t) - t.idle - getattr(t, "iowait", 0.0)
+
+    @staticmethod
+    def _ours() -> float:
+        me = psutil.Process()
+        procs = [me, *me.children(recursive=True)]
+        return sum(p.cpu_times().user + p.cpu_times().system for p in procs
+                   if p.is_running())
+
+    def other_cores(self, ours_end: float) -> float | None:
+        """Cores used by the other processes on average (``ours_end``: our CPU at the end,
+        read before our children went)."""
+        if not self.ok:
+            return None
+        wall = time.perf_counter() - self.t0
+        return (self._busy() - self.busy0 - (ours_end - self.ours0)) / wall
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--quick", action="store_true", help="2 s per measurement, one pair")
+    ap.add_argument("--quick", action="store_true", help="2 s per measurement, one repeat")
     ap.add_argument("--seconds", type=float, default=4.0)
     ap.add_argument("--repeats", type=int, default=3,
-                    help="viewed / unwatched pairs per L, alternated (default 3)")
+                    help="viewed / unwatched pairs per L and path, alternated (default 3)")
+    ap.add_argument("--L", type=int, nargs="+", default=[200, 500, 1000])
+    ap.add_argument("--load-note", default="", help="what else ran on the machine meanwhile")
     args = ap.parse_args()
     _machine.start()
     seconds, repeats = (2.0, 1) if args.quick else (args.seconds, args.repeats)
@@ -154,31 +262,45 @@ def main() -> None:
     from playwright.sync_api import sync_playwright
 
     load_before = os.getloadavg()
-    proc, url = start_server()
+    machine = MachineLoad()
+    procs, urls = {}, {}
     try:
+        for name, env in PATHS.items():
+            procs[name], urls[name] = start_server(env)
         with sync_playwright() as pw:
             chromium = browser.launch(pw)
-            rows = [measure(url, L, seconds, repeats, chromium) for L in (200, 500, 1000)]
+            pages = {name: open_page(chromium, url, args.L[0]) for name, url in urls.items()}
+            pids = browser_pids([p.pid for p in procs.values()])
+            rows = [measure(urls, pages, L, seconds, repeats, pids) for L in args.L]
+            ours = MachineLoad._ours() if machine.ok else 0.0
             chromium.close()
     finally:
-        proc.send_signal(signal.SIGINT)
-        proc.wait(15)
+        for proc in procs.values():
+            proc.send_signal(signal.SIGINT)
+        for proc in procs.values():
+            proc.wait(15)
     load = (load_before, os.getloadavg())
-    print("medians of the viewed / unwatched pairs (ratio range in brackets)")
-    print(f"{'L':>5} {'fps':>6} {'viewed/s':>10} {'unwatched/s':>12} {'ratio':>18} "
-          f"{'bare/s':>10} {'sim share viewed/unwatched':>28}")
+    other = machine.other_cores(ours)
+    print("medians of the viewed / unwatched pairs (ratio range in brackets); before -> now")
+    print(f"{'L':>5} {'path':>7} {'fps':>6} {'sent/s':>7} {'viewed/s':>10} {'unwatched/s':>12} "
+          f"{'ratio':>17} {'browser':>8} {'sim share viewed/unwatched':>27}")
     for r in rows:
-        rng = f"[{r['ratios'][0]:.2f}-{r['ratios'][-1]:.2f}]"
-        print(f"{r['L']:5d} {r['fps']:6.1f} {r['viewed_attempts_per_s']:10.3g} "
-              f"{r['unwatched_attempts_per_s']:12.3g} {r['viewed_over_unwatched']:6.2f} "
-              f"{rng:>11} {r['bare_attempts_per_s']:10.3g} "
-              f"{r['viewed_compute_share']:13.2f} / {r['unwatched_compute_share']:.2f}")
+        for name, p in r["paths"].items():
+            rng = f"[{p['ratios'][0]:.2f}-{p['ratios'][-1]:.2f}]"
+            cores = "" if p["browser_cores"] is None else f"{p['browser_cores']:.2f}"
+            print(f"{r['L']:5d} {name:>7} {p['fps']:6.1f} {p['frames_sent_per_s']:7.1f} "
+                  f"{p['viewed_attempts_per_s']:10.3g} {p['unwatched_attempts_per_s']:12.3g} "
+                  f"{p['viewed_over_unwatched']:5.2f} {rng:>11} {cores:>8} "
+                  f"{p['viewed_compute_share']:13.2f} / {p['unwatched_compute_share']:.2f}")
+        print(f"{'':5} engine alone {r['bare_attempts_per_s']:.3g} attempts/s")
     print(f"load average (1, 5, 15 min) before {load[0]}, after {load[1]} on {os.cpu_count()} "
-          "cores")
+          "cores" + ("" if other is None else f"; other processes used {other:.2f} cores"))
     out = Path(__file__).parent / "results" / "bench_explore.json"
     out.parent.mkdir(exist_ok=True)
     out.write_text(json.dumps({"machine": _machine.describe(), "load_average": load,
-                               "seconds": seconds, "rho": RHO, "rows": rows}, indent=2))
+                               "other_cores": other, "load_note": args.load_note,
+                               "seconds": seconds, "rho": RHO, "paths": list(PATHS),
+                               "rows": rows}, indent=2))
     print(f"written to {out}")
 
 

@@ -309,24 +309,35 @@ def lattice_phases_table(root: Path) -> str:
 
 @_guarded("bench_explore.py --quick", "bench_explore.json")
 def explore_table(root: Path) -> str:
-    """The explorer in a real browser: frames drawn, attempts simulated, viewed / unwatched."""
+    """The explorer in a real browser, the frames of before beside those of now: frames drawn,
+    attempts simulated viewed / unwatched, the browser's CPU, the load shared with."""
     data = _results(root, "bench_explore.json")
     rows = []
     for r in data["rows"]:
-        lo, hi = min(r["ratios"]), max(r["ratios"])
-        spread = "" if len(r["ratios"]) < 2 else f" ({lo:.2f}–{hi:.2f})"
-        rows.append([str(r["L"]), f"{r['fps']:.1f}", sci(r["viewed_attempts_per_s"]),
-                     f"{r['viewed_over_unwatched']:.2f}{spread}",
-                     sci(r["bare_attempts_per_s"]),
-                     f"{100 * r['viewed_compute_share']:.0f} % / "
-                     f"{100 * r['unwatched_compute_share']:.0f} %"])
-    n = len(data["rows"][0]["ratios"])
+        for name, p in r["paths"].items():
+            lo, hi = min(p["ratios"]), max(p["ratios"])
+            spread = "" if len(p["ratios"]) < 2 else f" ({lo:.2f}–{hi:.2f})"
+            cores = "" if p.get("browser_cores") is None else f"{p['browser_cores']:.2f}"
+            rows.append([str(r["L"]), name, f"{p['fps']:.1f}", sci(p["viewed_attempts_per_s"]),
+                         f"{p['viewed_over_unwatched']:.2f}{spread}",
+                         f"{p['ratio_client_wall']:.2f}", cores,
+                         f"{100 * p['viewed_compute_share']:.0f} % / "
+                         f"{100 * p['unwatched_compute_share']:.0f} %",
+                         sci(r["bare_attempts_per_s"])])
+    n = len(data["rows"][0]["paths"]["now"]["ratios"])
+    other = data.get("other_cores")
+    load = "" if other is None else (f" The machine's other processes used {other:.2f} of its "
+                                     f"{data['machine'].get('cpus')} cores meanwhile"
+                                     + (f" ({data['load_note']})" if data.get("load_note")
+                                        else "") + ".")
     return (f"The twin lattice at ρ = {data['rho']:g}, {data['seconds']:g} s per measurement, "
             + ("one viewed / unwatched pair" if n == 1 else f"median of {n} viewed / "
-               "unwatched pairs") + ":\n\n"
-            + _table(["L", "frames per second", "attempts per second, viewed",
-                      "viewed / unwatched", "the engine alone (no server), attempts per second",
-                      "server time in the engine, viewed / unwatched"],
+               "unwatched pairs") + " for each frame path, the two paths in alternation." + load
+            + "\n\n"
+            + _table(["L", "frames", "frames per second", "attempts per second, viewed",
+                      "viewed / unwatched", "the same on the client's clock",
+                      "browser CPU, cores", "server time in the engine, viewed / unwatched",
+                      "the engine alone (no server), attempts per second"],
                      rows) + "\n\n" + machine_line(data) + "\n")
 
 

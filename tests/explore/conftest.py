@@ -10,7 +10,7 @@ import pytest
 from starlette.testclient import TestClient
 
 from schelling.explore import create_app
-from schelling.explore.protocol import FILE, FRAME, apply_delta, unpack
+from schelling.explore.protocol import FILE, FRAME, frame_image, unpack
 
 
 class Tab:
@@ -36,10 +36,8 @@ class Tab:
         kind, head, payload = unpack(msg["bytes"])
         if kind == FRAME:
             if head["kind"] == "image":  # rebuild the whole picture, as the page does
-                if "delta" in head:
-                    self.deltas += 1
-                    payload = apply_delta(self.image, payload, head["delta"])
-                self.image = payload
+                self.deltas += "delta" in head
+                payload = self.image = frame_image(self.image, head, payload)
             self.frames.append((head, payload))
             return "frame", (head, payload)
         assert kind == FILE

@@ -19,7 +19,7 @@ from hypothesis import strategies as st
 from schelling import Lattice
 from schelling.errors import SchellingError
 from schelling.explore.film import FilmBudget
-from schelling.explore.protocol import FRAME, MESSAGES, apply_delta, parse_message, unpack
+from schelling.explore.protocol import FRAME, MESSAGES, frame_image, parse_message, unpack
 from schelling.explore.schema import SCHEMAS
 from schelling.explore.session import Session
 from schelling.lattice.stepper import LatticeStepper
@@ -128,7 +128,7 @@ def test_fuzzed_messages_never_break_a_session(msgs):
     image = b""  # the picture as the page rebuilds it from the last run's frames
     for h, payload in page.frames:
         if h["run"] == state["run"]:
-            image = apply_delta(image, payload, h["delta"]) if "delta" in h else payload
+            image = frame_image(image, h, payload)
     st_ = LatticeStepper(Lattice(20), 0.2, seed=1)
     st_.advance(2 * 400)
     shown = np.frombuffer(image, np.uint8).reshape(20, 20)

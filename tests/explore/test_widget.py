@@ -148,9 +148,8 @@ class _Page:
         assert content == {"binary": True} and len(buffers) == 1
         kind, head, payload = protocol.unpack(bytes(buffers[0]))
         assert kind == protocol.FRAME
-        if "delta" in head:
-            payload = protocol.apply_delta(self.image, payload, head["delta"])
-        self.image = payload
+        if head["kind"] == "image":
+            payload = self.image = protocol.frame_image(self.image, head, payload)
         self.frames.append((head, payload))
 
     def say(self, content):

@@ -16,8 +16,9 @@ Server -> page: JSON text messages (``schema``, ``state``, ``theory``, ``error``
 and binary messages, each ``kind (1 byte) | header length (uint32, little-endian) | header
 (JSON) | payload``: kind :data:`FRAME` (a picture and the series' new points) or :data:`FILE`
 (an export, sent as a download; nothing is written where the page could name). A frame's
-picture is the whole index image, or with ``delta`` in its header only the pixels that changed
-since the frame before (:func:`apply_delta`).
+picture is the whole index image, packed at ``bits`` bits a pixel (:mod:`~schelling.explore.frames`;
+no ``bits``: a byte a pixel), or with ``delta`` in its header only the pixels that changed since
+the frame before (:func:`apply_delta`); :func:`frame_image` rebuilds the picture from either.
 """
 
 from __future__ import annotations
@@ -175,3 +176,16 @@ def apply_delta(image: bytes, payload: bytes, n: int) -> bytes:
     out[np.frombuffer(payload, "<u4", count=n)] = np.frombuffer(payload, np.uint8,
                                                                  offset=4 * n, count=n)
     return out.tobytes()
+
+
+def frame_image(image: bytes, head: dict[str, Any], payload: bytes) -> bytes:
+    """The index image (a byte a pixel) an image frame brings the page to, from the one it
+    showed (``image``): a ``delta`` applied to it, a packed picture unpacked, or the bytes."""
+    if "delta" in head:
+        return apply_delta(image, payload, head["delta"])
+    bits = head.get("bits", 8)
+    if bits == 8:
+        return bytes(payload)
+    from .frames import unpack as unpack_image
+
+    return unpack_image(payload, head["width"] * head["height"], bits).tobytes()

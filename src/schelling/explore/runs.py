@@ -252,7 +252,9 @@ class LatticeLiveRun(Run):
 
     def _image(self, unhappy: bool) -> np.ndarray:
         st = self.stepper
-        return render.marked_city(st.grid, st.unhappy_mask() if unhappy else None)
+        if not unhappy:  # the codes are the city's (grid is a fresh copy): no copy more
+            return st.grid.view(np.uint8)
+        return render.marked_city(st.grid, st.unhappy_mask())
 
     def frame(self, unhappy: bool = False) -> tuple[dict[str, Any], np.ndarray]:
         return _image_frame(self._image(unhappy))

@@ -13,6 +13,7 @@ from __future__ import annotations
 import asyncio
 import json
 import math
+import os
 import time
 from collections import OrderedDict
 from collections.abc import Awaitable, Callable
@@ -25,9 +26,12 @@ from . import protocol
 from .export import export
 from .fair import Scheduler, in_process
 from .film import FILM_BYTES, FILM_FRAMES, Film, FilmBudget
+from .frames import FrameEncoder
 from .runs import Run, make_run
 from .schema import MODELS, SCHEMAS, schema_json
 
+#: the frames of before (a byte a pixel), for the benchmark that times both (private)
+_LEGACY_FRAMES = os.environ.get("SCHELLING_EXPLORE_LEGACY_FRAMES") == "1"
 #: the pace of the ticks when a speed is set
 TICK_PERIOD = 1 / 30
 #: the pause between ticks at full speed, seconds: enough for the page's messages to be read
@@ -105,7 +109,8 @@ class Session:
         self.speed = float(SCHEMAS[default_model].default_speed)
         self.unhappy = False
         self.frame_no = 0
-        self._shown: np.ndarray | None = None  # the index image last sent
+        self._encoder = FrameEncoder()  # what the page shows: the next frame's payload
+        self._shown: np.ndarray | None = None  # the same, for the frames of before
         self.run_id = 0
         self.acked = True
         self._dirty = False
@@ -151,6 +156,7 @@ class Session:
 
     def redraw(self) -> None:
         """Send the next picture whole, as soon as the loop looks (a page opened again)."""
+        self._encoder.reset()
         self._shown = None
         self.acked = self._dirty = True
         self._wake.set()
@@ -287,7 +293,8 @@ class Session:
         _, payload = run.frame()
         self.film.release()
         self.film = Film(payload.nbytes, self.budget)
-        self._shown = None  # the next frame goes whole
+        self._encoder.reset()  # the next frame goes whole
+        self._shown = None
         self._observe(force=True)
         self._dirty = True
         await self._text({"type": "theory", "curves": curves, "notes": notes})
@@ -430,7 +437,7 @@ class Session:
         rate = self.rate()
         return {"steps_per_s": rate, "t_per_s": rate / run.steps_per_unit if run else 0.0,
                 "playing": self.playing, "frame": self.frame_no, "steps_run": self.steps_run,
-                "compute_seconds": self.compute_seconds,
+                "compute_seconds": self.compute_seconds, "clock": time.perf_counter(),
                 "film_frames": len(self.film.frames), "film_bytes": self.film.nbytes}
 
     async def _frame(self) -> None:
@@ -456,11 +463,19 @@ class Session:
         await asyncio.sleep(0)  # let it hand the frame to the socket before the next tick
 
     def _payload(self, head: dict[str, Any], picture: np.ndarray) -> bytes:
-        """The payload of a frame. An index image that changed in few pixels since the last
-        frame sent goes as those pixels only (``delta``: their number; uint32 positions, then
-        uint8 codes): a megabyte city in which 3% of the sites moved is 150 kB."""
+        """The payload of a frame: an index image packed, or the pixels that changed since
+        the frame before (:class:`~schelling.explore.frames.FrameEncoder`)."""
         if head["kind"] != "image":
             return picture.tobytes()
+        if _LEGACY_FRAMES:
+            return self._legacy_payload(head, picture)
+        fields, payload = self._encoder.encode(picture)
+        head.update(fields)
+        return payload
+
+    def _legacy_payload(self, head: dict[str, Any], picture: np.ndarray) -> bytes:
+        """The frames of before (kept for the benchmark, which times both): a byte a pixel,
+        or uint32 positions and codes when under a fifth of the pixels changed."""
         flat = picture.ravel()
         last, self._shown = self._shown, flat
         if last is not None and last.shape == flat.shape:

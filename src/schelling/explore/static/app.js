@@ -397,7 +397,7 @@ function onFrame(head, payload) {
       for (let k = 0; k < m; k++) app.index[pos[k]] = codes[k];
       if (!app.redrawAll) (app.changed = app.changed || []).push(pos);
     } else {
-      app.index = payload.slice();
+      app.index = unpackIndex(payload, n, head.bits || 8, app.index);
       app.redrawAll = true;
     }
   }
@@ -406,6 +406,21 @@ function onFrame(head, payload) {
     app.drawScheduled = true;
     requestAnimationFrame(drawPending);
   }
+}
+
+// a picture packed at `bits` (1, 2, 4 or 8) bits a pixel, the low bits first (frames.py), as
+// a byte a pixel; into `into` when it has the size
+function unpackIndex(bytes, n, bits, into) {
+  const out = into && into.length === n ? into : new Uint8Array(n);
+  if (bits === 8) { out.set(bytes.subarray(0, n)); return out; }
+  const per = 8 / bits, mask = (1 << bits) - 1, full = Math.floor(n / per);
+  let i = 0;
+  for (let j = 0; j < full; j++) {
+    let v = bytes[j];
+    for (let k = 0; k < per; k++, v >>= bits) out[i++] = v & mask;
+  }
+  for (let v = bytes[full]; i < n; v >>= bits) out[i++] = v & mask;
+  return out;
 }
 
 function drawPending() {
