@@ -361,10 +361,16 @@ function onState(msg) {
 }
 
 function showEquivalent(command, python) {
-  $("command").textContent = command || "(no command-line equivalent for this start: use the Python below)";
+  setText("command", command || "(no command-line equivalent for this start: use the Python below)");
   $("command").dataset.copyText = command || "";
-  $("python").textContent = python;
+  setText("python", python);
   $("python").dataset.copyText = python;
+}
+
+// a text changed only when it changes: every change costs the page a layout
+function setText(id, text) {
+  const el = $(id);
+  if (el.textContent !== text) el.textContent = text;
 }
 
 function onTheory(msg) {
@@ -437,14 +443,13 @@ function drawPending() {
   }
   app.lastFrame = h;
   app.tNow = h.t;
-  schedulePlots();
-  $("t").textContent = formatTime(h.t);
+  schedulePlots();  // the equivalent command and Python follow with the plots
+  setText("t", formatTime(h.t));
   app.framesDrawn += 1;
-  $("frames").textContent = String(app.framesDrawn);
-  $("runstatus").textContent = h.status || "";
-  if (h.command !== undefined) showEquivalent(h.command, h.python);
+  setText("frames", String(app.framesDrawn));
+  setText("runstatus", h.status || "");
   const st = h.stats || {};
-  $("rate").textContent = st.playing ? rateText(st) : "";
+  setText("rate", st.playing ? rateText(st) : "");
   if (app.state && app.state.playing !== st.playing && !st.playing) {
     $("play").textContent = "Play"; $("play").classList.remove("playing");
   }
@@ -464,6 +469,9 @@ function schedulePlots() {
 function drawPlots() {
   app.plotStamp = performance.now();
   const h = app.lastFrame || {};
+  // the lines of code that make this run: with the plots (ten times a second at most), not
+  // with every frame, as each change of text lays the page out again
+  if (h.command !== undefined) showEquivalent(h.command, h.python);
   for (const p of app.plots) p.draw(app.series, app.theory, {logx: $("logt").checked, tNow: app.tNow, tEnd: h.t_end});
   app.plotsDrawn = (app.plotsDrawn || 0) + 1;
 }
