@@ -14,7 +14,7 @@ import pytest
 
 from schelling import Lattice
 from schelling.explore import browser, create_app
-from schelling.explore.render import PALETTE
+from schelling.explore.render import PALETTE, marked_city
 from schelling.explore.runs import Run, shortest_time
 from schelling.explore.server import running
 from schelling.lattice.stepper import LatticeStepper
@@ -126,6 +126,27 @@ def test_play_advances_the_frame_counter_and_the_plots(page, artifacts):
     np.testing.assert_array_equal(city_pixels(page), lut[st.grid])
     page.screenshot(path=str(artifacts / "explorer-lattice.png"), full_page=True)
     assert (artifacts / "explorer-lattice.png").stat().st_size > 20_000
+
+
+def test_every_kind_of_whole_frame_draws_the_library_city(page):
+    """Pictures packed at two bits a pixel, drawn into a canvas of another size, and into one
+    of the same size (coloured as they are unpacked); at four bits with the unhappy marked."""
+    lut = np.array([[int(c[i:i + 2], 16) for i in (1, 3, 5)] for c in PALETTE], np.uint8)
+    set_up(page, L=33, rho=0.3, seed=11)  # 33 x 33 pixels: the last byte is not full
+    assert page.evaluate("explorer.lastFrame.bits") == 2
+    np.testing.assert_array_equal(city_pixels(page),
+                                  lut[LatticeStepper(Lattice(33), 0.3, seed=11).grid])
+    set_up(page, seed=12)
+    st = LatticeStepper(Lattice(33), 0.3, seed=12)
+    np.testing.assert_array_equal(city_pixels(page), lut[st.grid])
+    frame = page.evaluate("explorer.lastFrame.frame")
+    page.check("#unhappy")
+    page.wait_for_function(f"explorer.lastFrame.frame > {frame}")
+    assert page.evaluate("explorer.lastFrame.bits") == 4
+    marked = marked_city(st.grid, st.unhappy_mask())
+    assert marked.max() > 2  # some agents are unhappy: the test sees the marks
+    np.testing.assert_array_equal(city_pixels(page), lut[marked])
+    page.uncheck("#unhappy")
 
 
 def test_moving_the_rho_slider_and_setting_up_changes_the_city(page):

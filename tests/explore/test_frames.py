@@ -5,8 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from schelling.explore.frames import (DELTA_BYTES, FrameEncoder, bits_for, pack, packed_size,
-                                      unpack)
+from schelling.explore.frames import DELTA_BYTES, FrameEncoder, bits_for, pack, packed_size, unpack
 from schelling.explore.protocol import frame_image
 
 

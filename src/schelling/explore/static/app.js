@@ -403,8 +403,13 @@ function onFrame(head, payload) {
       for (let k = 0; k < m; k++) app.index[pos[k]] = codes[k];
       if (!app.redrawAll) (app.changed = app.changed || []).push(pos);
     } else {
-      app.index = unpackIndex(payload, n, head.bits || 8, app.index);
-      app.redrawAll = true;
+      // coloured as it is unpacked, into the picture drawn last, when it has the size
+      const img = app.image;
+      const paint = !!img && img.width === head.width && img.height === head.height;
+      app.index = unpackIndex(payload, n, head.bits || 8, app.index,
+                              paint ? new Uint32Array(img.data.buffer) : null);
+      app.redrawAll = !paint;
+      app.changed = [];
     }
   }
   app.pending = {head, payload: head.kind === "image" ? null : payload.slice()};
@@ -415,17 +420,29 @@ function onFrame(head, payload) {
 }
 
 // a picture packed at `bits` (1, 2, 4 or 8) bits a pixel, the low bits first (frames.py), as
-// a byte a pixel; into `into` when it has the size
-function unpackIndex(bytes, n, bits, into) {
+// a byte a pixel, into `into` when it has the size; with `rgba`, coloured into it too (one pass)
+function unpackIndex(bytes, n, bits, into, rgba) {
   const out = into && into.length === n ? into : new Uint8Array(n);
-  if (bits === 8) { out.set(bytes.subarray(0, n)); return out; }
+  const lut = palette();
+  if (bits === 8) {
+    out.set(bytes.subarray(0, n));
+    if (rgba) for (let i = 0; i < n; i++) rgba[i] = lut[out[i]];
+    return out;
+  }
   const per = 8 / bits, mask = (1 << bits) - 1, full = Math.floor(n / per);
   let i = 0;
-  for (let j = 0; j < full; j++) {
-    let v = bytes[j];
-    for (let k = 0; k < per; k++, v >>= bits) out[i++] = v & mask;
+  if (rgba) {
+    for (let j = 0; j < full; j++) {
+      let v = bytes[j];
+      for (let k = 0; k < per; k++, v >>= bits, i++) { const c = v & mask; out[i] = c; rgba[i] = lut[c]; }
+    }
+  } else {
+    for (let j = 0; j < full; j++) {
+      let v = bytes[j];
+      for (let k = 0; k < per; k++, v >>= bits) out[i++] = v & mask;
+    }
   }
-  for (let v = bytes[full]; i < n; v >>= bits) out[i++] = v & mask;
+  for (let v = bytes[full]; i < n; v >>= bits, i++) { out[i] = v & mask; if (rgba) rgba[i] = lut[out[i]]; }
   return out;
 }
 
