@@ -1,9 +1,11 @@
-"""Speed of the explorer (schelling explore) in a real headless Chromium: frames of before and now.
+"""Speed of the explorer (schelling explore) in a real headless Chromium: before and now.
 
-Two servers, each ``schelling explore`` in a process of its own: one sends the frames of
-before (a byte a pixel, or positions and codes of the pixels that changed; the private switch
-``SCHELLING_EXPLORE_LEGACY_FRAMES=1`` keeps that path for this benchmark), the other the frames
-of now (packed at two bits a pixel, or the pixels that changed when that is smaller:
+Two servers, each ``schelling explore`` in a process of its own: "before" runs the package as it
+was at commit ``--before`` (by default the one before the frames were packed: a picture went as
+a byte a pixel, or as the positions and codes of the pixels that changed; its page drew it),
+exported with ``git archive`` and put first on its ``PYTHONPATH`` (and its stats stamped with the
+server's clock, :data:`LAUNCH`); "now" runs this checkout
+(pictures packed at two bits a pixel, or the pixels that changed when that is smaller:
 ``schelling.explore.frames``). For the lattice (twin rule, rho = 0.2) at L = 200, 500 and 1000,
 played as fast as it goes, each repeat measures, for both servers in turn (the order swapped
 every repeat, so that both see the same load):
@@ -42,6 +44,7 @@ import signal
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 from typing import Any
@@ -54,8 +57,8 @@ from schelling.lattice import Lattice
 from schelling.lattice.stepper import LatticeStepper
 
 RHO = 0.2
-#: the two frame paths: name -> environment of its server
-PATHS = {"before": {"SCHELLING_EXPLORE_LEGACY_FRAMES": "1"}, "now": {}}
+#: the code of before: the commit before the frames were packed (its server and its page)
+BEFORE = "3ce166a"
 
 try:
     import psutil
@@ -159,10 +162,39 @@ def bare(L: int, seconds: float) -> float:
     return n / (time.perf_counter() - start)
 
 
-def start_server(env: dict[str, str]) -> tuple[subprocess.Popen, str]:
-    proc = subprocess.Popen([sys.executable, "-m", "schelling.cli", "explore", "--no-browser",
-                             "--port", "0"], stdout=subprocess.PIPE, text=True,
-                            env={**os.environ, "PYTHONUNBUFFERED": "1", **env})
+#: ``schelling explore``, its sessions' stats stamped with the server's clock (``clock``) if
+#: they are not already (the code of before was not): the rates are timed on that clock
+LAUNCH = ("import sys, time\n"
+          "from schelling.explore import session\n"
+          "stats = session.Session.stats\n"
+          "session.Session.stats = lambda self: {'clock': time.perf_counter(), **stats(self)}\n"
+          "from schelling.cli import main\n"
+          "sys.exit(main(sys.argv[1:]))\n")
+
+
+def code_of(rev: str) -> tuple[Path, str]:
+    """The package as it was at commit ``rev`` (``git archive``, into a folder of the temporary
+    directory kept for the next run: its numba cache with it); (its src folder, the commit)."""
+    root = Path(__file__).resolve().parent.parent
+    commit = subprocess.run(["git", "-C", str(root), "rev-parse", "--short", rev],
+                            capture_output=True, text=True, check=True).stdout.strip()
+    where = Path(tempfile.gettempdir()) / f"schelling-explore-{commit}"
+    if not (where / "src" / "schelling").is_dir():
+        where.mkdir(parents=True, exist_ok=True)
+        archive = subprocess.run(["git", "-C", str(root), "archive", commit, "src"],
+                                 capture_output=True, check=True).stdout
+        subprocess.run(["tar", "-x", "-C", str(where)], input=archive, check=True)
+    return where / "src", commit
+
+
+def start_server(src: Path | None = None) -> tuple[subprocess.Popen, str]:
+    """``schelling explore`` in a process of its own (the package at ``src``, if given)."""
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    if src is not None:
+        env["PYTHONPATH"] = os.pathsep.join([str(src), env.get("PYTHONPATH", "")]).rstrip(
+            os.pathsep)
+    proc = subprocess.Popen([sys.executable, "-c", LAUNCH, "explore", "--no-browser",
+                             "--port", "0"], stdout=subprocess.PIPE, text=True, env=env)
     line = proc.stdout.readline()
     if not line.startswith("schelling explore: http"):
         proc.kill()
@@ -173,14 +205,15 @@ def start_server(env: dict[str, str]) -> tuple[subprocess.Popen, str]:
 def open_page(chromium, url: str, L: int):
     page = chromium.new_page(viewport={"width": 1400, "height": 1000})
     page.goto(url)
-    page.wait_for_function("window.explorer && window.explorer.framesDrawn > 0")
+    page.wait_for_function("window.explorer && window.explorer.framesDrawn > 0", timeout=120e3)
     set_L(page, L)
     return page
 
 
 def set_L(page, L: int) -> None:
     page.evaluate(f"explorer.send({setup_message(L)})")
-    page.wait_for_function(f"explorer.lastFrame && explorer.lastFrame.width === {L}")
+    page.wait_for_function(f"explorer.lastFrame && explorer.lastFrame.width === {L}",
+                           timeout=120e3)  # the first set-up of a server compiles the kernels
     page.evaluate('explorer.send({type: "speed", value: 0})')
 
 
@@ -205,8 +238,10 @@ def summary(pairs: list[tuple[dict, dict]]) -> dict[str, Any]:
 
 def measure(servers: dict[str, str], pages: dict, L: int, seconds: float, repeats: int,
             pids: list[int]) -> dict:
-    for page in pages.values():
+    bits = {}
+    for name, page in pages.items():
         set_L(page, L)
+        bits[name] = page.evaluate("explorer.lastFrame.bits || 8")  # which code serves it
     pairs: dict[str, list] = {name: [] for name in servers}
     for r in range(repeats):
         order = list(servers) if r % 2 == 0 else list(servers)[::-1]
@@ -214,7 +249,8 @@ def measure(servers: dict[str, str], pages: dict, L: int, seconds: float, repeat
             pairs[name].append((viewed(pages[name], seconds, pids),
                                 unwatched(servers[name], L, seconds)))
     return {"L": L, "repeats": repeats, "bare_attempts_per_s": bare(L, seconds),
-            "paths": {name: summary(p) for name, p in pairs.items()}}
+            "paths": {name: {"first_frame_bits": bits[name], **summary(p)}
+                      for name, p in pairs.items()}}
 
 
 class MachineLoad:
@@ -254,6 +290,8 @@ def main() -> None:
                     help="viewed / unwatched pairs per L and path, alternated (default 3)")
     ap.add_argument("--L", type=int, nargs="+", default=[200, 500, 1000])
     ap.add_argument("--load-note", default="", help="what else ran on the machine meanwhile")
+    ap.add_argument("--before", default=BEFORE,
+                    help=f"the commit whose explorer is timed as 'before' (default {BEFORE})")
     args = ap.parse_args()
     _machine.start()
     seconds, repeats = (2.0, 1) if args.quick else (args.seconds, args.repeats)
@@ -263,10 +301,11 @@ def main() -> None:
 
     load_before = os.getloadavg()
     machine = MachineLoad()
+    before_src, before_commit = code_of(args.before)
     procs, urls = {}, {}
     try:
-        for name, env in PATHS.items():
-            procs[name], urls[name] = start_server(env)
+        for name, src in (("before", before_src), ("now", None)):
+            procs[name], urls[name] = start_server(src)
         with sync_playwright() as pw:
             chromium = browser.launch(pw)
             pages = {name: open_page(chromium, url, args.L[0]) for name, url in urls.items()}
@@ -299,7 +338,9 @@ def main() -> None:
     out.parent.mkdir(exist_ok=True)
     out.write_text(json.dumps({"machine": _machine.describe(), "load_average": load,
                                "other_cores": other, "load_note": args.load_note,
-                               "seconds": seconds, "rho": RHO, "paths": list(PATHS),
+                               "seconds": seconds, "rho": RHO,
+                               "paths": {"before": f"the explorer at commit {before_commit}",
+                                         "now": "this checkout's explorer"},
                                "rows": rows}, indent=2))
     print(f"written to {out}")
 

@@ -13,7 +13,6 @@ from __future__ import annotations
 import asyncio
 import json
 import math
-import os
 import time
 from collections import OrderedDict
 from collections.abc import Awaitable, Callable
@@ -30,8 +29,6 @@ from .frames import FrameEncoder
 from .runs import Run, make_run
 from .schema import MODELS, SCHEMAS, schema_json
 
-#: the frames of before (a byte a pixel), for the benchmark that times both (private)
-_LEGACY_FRAMES = os.environ.get("SCHELLING_EXPLORE_LEGACY_FRAMES") == "1"
 #: the pace of the ticks when a speed is set
 TICK_PERIOD = 1 / 30
 #: the pause between ticks at full speed, seconds: enough for the page's messages to be read
@@ -110,7 +107,6 @@ class Session:
         self.unhappy = False
         self.frame_no = 0
         self._encoder = FrameEncoder()  # what the page shows: the next frame's payload
-        self._shown: np.ndarray | None = None  # the same, for the frames of before
         self.run_id = 0
         self.acked = True
         self._dirty = False
@@ -157,7 +153,6 @@ class Session:
     def redraw(self) -> None:
         """Send the next picture whole, as soon as the loop looks (a page opened again)."""
         self._encoder.reset()
-        self._shown = None
         self.acked = self._dirty = True
         self._wake.set()
 
@@ -294,7 +289,6 @@ class Session:
         self.film.release()
         self.film = Film(payload.nbytes, self.budget)
         self._encoder.reset()  # the next frame goes whole
-        self._shown = None
         self._observe(force=True)
         self._dirty = True
         await self._text({"type": "theory", "curves": curves, "notes": notes})
@@ -467,23 +461,9 @@ class Session:
         the frame before (:class:`~schelling.explore.frames.FrameEncoder`)."""
         if head["kind"] != "image":
             return picture.tobytes()
-        if _LEGACY_FRAMES:
-            return self._legacy_payload(head, picture)
         fields, payload = self._encoder.encode(picture)
         head.update(fields)
         return payload
-
-    def _legacy_payload(self, head: dict[str, Any], picture: np.ndarray) -> bytes:
-        """The frames of before (kept for the benchmark, which times both): a byte a pixel,
-        or uint32 positions and codes when under a fifth of the pixels changed."""
-        flat = picture.ravel()
-        last, self._shown = self._shown, flat
-        if last is not None and last.shape == flat.shape:
-            changed = np.flatnonzero(last != flat)
-            if 5 * changed.size < flat.size:
-                head["delta"] = int(changed.size)
-                return changed.astype("<u4").tobytes() + flat[changed].tobytes()
-        return flat.tobytes()
 
     async def _state(self) -> None:
         run = self.run
