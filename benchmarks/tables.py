@@ -326,10 +326,10 @@ def explore_table(root: Path) -> str:
                          sci(r["bare_attempts_per_s"])])
     n = len(data["rows"][0]["paths"]["now"]["ratios"])
     other = data.get("other_cores")
-    load = "" if other is None else (f" The machine's other processes used {other:.2f} of its "
-                                     f"{data['machine'].get('cpus')} cores meanwhile"
-                                     + (f" ({data['load_note']})" if data.get("load_note")
-                                        else "") + ".")
+    note = data.get("load_note") or ""
+    load = ("" if other is None else f" The machine's other processes used {other:.2f} of its "
+            f"{data['machine'].get('cpus')} cores meanwhile.") \
+        + (f" {note[0].upper()}{note[1:].rstrip('.')}." if note else "")
     return (f"The twin lattice at ρ = {data['rho']:g}, {data['seconds']:g} s per measurement, "
             + ("one viewed / unwatched pair" if n == 1 else f"median of {n} viewed / "
                "unwatched pairs") + " for each frame path, the two paths in alternation." + load
