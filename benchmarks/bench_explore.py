@@ -30,7 +30,7 @@ For scale, the bare engine in this process: :class:`LatticeStepper` advanced in 
 observation and no server.
 
     python benchmarks/bench_explore.py [--quick] [--seconds 4] [--repeats 3] [--L 1000]
-                                       [--load-note "what else ran"]
+                                       [--before COMMIT] [--load-note "what else ran"]
 
 Prints a table; writes benchmarks/results/bench_explore.json.
 """
