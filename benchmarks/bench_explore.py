@@ -26,11 +26,15 @@ which gets every websocket frame through the DevTools protocol: a browser nobody
 less) is recorded in cores, and over the whole run the CPU the machine's other processes used
 (``other_cores``, the load the measurements shared the machine with; needs psutil).
 
+At the largest L the page of now is also timed drawing fewer frames (``--paced``: its
+acknowledgements held back, :data:`PACE`), which shows what the ratio owes to the frames drawn.
+
 For scale, the bare engine in this process: :class:`LatticeStepper` advanced in chunks, with no
 observation and no server.
 
     python benchmarks/bench_explore.py [--quick] [--seconds 4] [--repeats 3] [--L 1000]
-                                       [--before COMMIT] [--load-note "what else ran"]
+                                       [--paced 15 10] [--before COMMIT]
+                                       [--load-note "what else ran"]
 
 Prints a table; writes benchmarks/results/bench_explore.json.
 """
@@ -210,6 +214,17 @@ def open_page(chromium, url: str, L: int):
     return page
 
 
+#: the page's acknowledgements held back so that it draws at most ``window.benchPace`` frames a
+#: second (0: as many as it can): what fewer frames would give (the page's ``send`` replaced)
+PACE = """(() => { const sendNow = send; let last = 0; window.benchPace = 0;
+  send = (m) => {
+    if (m.type !== "ack" || !window.benchPace) return sendNow(m);
+    const wait = Math.max(0, last + 1000 / window.benchPace - performance.now());
+    setTimeout(() => { last = performance.now(); sendNow(m); }, wait);
+  };
+  return 0; })()"""
+
+
 def set_L(page, L: int) -> None:
     page.evaluate(f"explorer.send({setup_message(L)})")
     page.wait_for_function(f"explorer.lastFrame && explorer.lastFrame.width === {L}",
@@ -237,7 +252,7 @@ def summary(pairs: list[tuple[dict, dict]]) -> dict[str, Any]:
 
 
 def measure(servers: dict[str, str], pages: dict, L: int, seconds: float, repeats: int,
-            pids: list[int]) -> dict:
+            pids: list[int], paces: tuple[float, ...] = ()) -> dict:
     bits = {}
     for name, page in pages.items():
         set_L(page, L)
@@ -248,9 +263,17 @@ def measure(servers: dict[str, str], pages: dict, L: int, seconds: float, repeat
         for name in order:
             pairs[name].append((viewed(pages[name], seconds, pids),
                                 unwatched(servers[name], L, seconds)))
+    paced: dict[float, list] = {fps: [] for fps in paces}
+    for _ in range(repeats if paces else 0):  # the page of now, drawing fewer frames
+        for fps in paces:
+            pages["now"].evaluate(f"window.benchPace = {fps}")
+            paced[fps].append((viewed(pages["now"], seconds, pids),
+                               unwatched(servers["now"], L, seconds)))
+    pages["now"].evaluate("window.benchPace = 0")
     return {"L": L, "repeats": repeats, "bare_attempts_per_s": bare(L, seconds),
             "paths": {name: {"first_frame_bits": bits[name], **summary(p)}
-                      for name, p in pairs.items()}}
+                      for name, p in pairs.items()},
+            "paced": [{"at_most_fps": fps, **summary(p)} for fps, p in paced.items()]}
 
 
 class MachineLoad:
@@ -290,6 +313,9 @@ def main() -> None:
                     help="viewed / unwatched pairs per L and path, alternated (default 3)")
     ap.add_argument("--L", type=int, nargs="+", default=[200, 500, 1000])
     ap.add_argument("--load-note", default="", help="what else ran on the machine meanwhile")
+    ap.add_argument("--paced", type=float, nargs="*", default=[15, 10],
+                    help="at the largest L, also the page of now drawing at most these frames "
+                         "a second (default 15 10; none: leave out)")
     ap.add_argument("--before", default=BEFORE,
                     help=f"the commit whose explorer is timed as 'before' (default {BEFORE})")
     args = ap.parse_args()
@@ -309,8 +335,10 @@ def main() -> None:
         with sync_playwright() as pw:
             chromium = browser.launch(pw)
             pages = {name: open_page(chromium, url, args.L[0]) for name, url in urls.items()}
+            pages["now"].evaluate(PACE)
             pids = browser_pids([p.pid for p in procs.values()])
-            rows = [measure(urls, pages, L, seconds, repeats, pids) for L in args.L]
+            rows = [measure(urls, pages, L, seconds, repeats, pids,
+                            tuple(args.paced) if L == max(args.L) else ()) for L in args.L]
             ours = MachineLoad._ours() if machine.ok else 0.0
             chromium.close()
     finally:
@@ -330,6 +358,13 @@ def main() -> None:
             print(f"{r['L']:5d} {name:>7} {p['fps']:6.1f} {p['frames_sent_per_s']:7.1f} "
                   f"{p['viewed_attempts_per_s']:10.3g} {p['unwatched_attempts_per_s']:12.3g} "
                   f"{p['viewed_over_unwatched']:5.2f} {rng:>11} {cores:>8} "
+                  f"{p['viewed_compute_share']:13.2f} / {p['unwatched_compute_share']:.2f}")
+        for p in r["paced"]:
+            rng = f"[{p['ratios'][0]:.2f}-{p['ratios'][-1]:.2f}]"
+            print(f"{'':5} {'now <=' + format(p['at_most_fps'], 'g'):>7} {p['fps']:6.1f} "
+                  f"{p['frames_sent_per_s']:7.1f} {p['viewed_attempts_per_s']:10.3g} "
+                  f"{p['unwatched_attempts_per_s']:12.3g} {p['viewed_over_unwatched']:5.2f} "
+                  f"{rng:>11} {p['browser_cores'] or 0:8.2f} "
                   f"{p['viewed_compute_share']:13.2f} / {p['unwatched_compute_share']:.2f}")
         print(f"{'':5} engine alone {r['bare_attempts_per_s']:.3g} attempts/s")
     print(f"load average (1, 5, 15 min) before {load[0]}, after {load[1]} on {os.cpu_count()} "

@@ -314,7 +314,9 @@ def explore_table(root: Path) -> str:
     data = _results(root, "bench_explore.json")
     rows = []
     for r in data["rows"]:
-        for name, p in r["paths"].items():
+        paced = [(f"now, the page paced to at most {p['at_most_fps']:g} per second", p)
+                 for p in r.get("paced", [])]
+        for name, p in [*r["paths"].items(), *paced]:
             lo, hi = min(p["ratios"]), max(p["ratios"])
             spread = "" if len(p["ratios"]) < 2 else f" ({lo:.2f}–{hi:.2f})"
             cores = "" if p.get("browser_cores") is None else f"{p['browser_cores']:.2f}"
