@@ -25,6 +25,7 @@ from . import protocol
 from .export import export
 from .fair import Scheduler, in_process
 from .film import FILM_BYTES, FILM_FRAMES, Film, FilmBudget
+from .frames import FrameEncoder
 from .runs import Run, make_run
 from .schema import MODELS, SCHEMAS, schema_json
 
@@ -105,7 +106,7 @@ class Session:
         self.speed = float(SCHEMAS[default_model].default_speed)
         self.unhappy = False
         self.frame_no = 0
-        self._shown: np.ndarray | None = None  # the index image last sent
+        self._encoder = FrameEncoder()  # what the page shows: the next frame's payload
         self.run_id = 0
         self.acked = True
         self._dirty = False
@@ -151,7 +152,7 @@ class Session:
 
     def redraw(self) -> None:
         """Send the next picture whole, as soon as the loop looks (a page opened again)."""
-        self._shown = None
+        self._encoder.reset()
         self.acked = self._dirty = True
         self._wake.set()
 
@@ -287,7 +288,7 @@ class Session:
         _, payload = run.frame()
         self.film.release()
         self.film = Film(payload.nbytes, self.budget)
-        self._shown = None  # the next frame goes whole
+        self._encoder.reset()  # the next frame goes whole
         self._observe(force=True)
         self._dirty = True
         await self._text({"type": "theory", "curves": curves, "notes": notes})
@@ -430,7 +431,7 @@ class Session:
         rate = self.rate()
         return {"steps_per_s": rate, "t_per_s": rate / run.steps_per_unit if run else 0.0,
                 "playing": self.playing, "frame": self.frame_no, "steps_run": self.steps_run,
-                "compute_seconds": self.compute_seconds,
+                "compute_seconds": self.compute_seconds, "clock": time.perf_counter(),
                 "film_frames": len(self.film.frames), "film_bytes": self.film.nbytes}
 
     async def _frame(self) -> None:
@@ -456,19 +457,13 @@ class Session:
         await asyncio.sleep(0)  # let it hand the frame to the socket before the next tick
 
     def _payload(self, head: dict[str, Any], picture: np.ndarray) -> bytes:
-        """The payload of a frame. An index image that changed in few pixels since the last
-        frame sent goes as those pixels only (``delta``: their number; uint32 positions, then
-        uint8 codes): a megabyte city in which 3% of the sites moved is 150 kB."""
+        """The payload of a frame: an index image packed, or the pixels that changed since
+        the frame before (:class:`~schelling.explore.frames.FrameEncoder`)."""
         if head["kind"] != "image":
             return picture.tobytes()
-        flat = picture.ravel()
-        last, self._shown = self._shown, flat
-        if last is not None and last.shape == flat.shape:
-            changed = np.flatnonzero(last != flat)
-            if 5 * changed.size < flat.size:
-                head["delta"] = int(changed.size)
-                return changed.astype("<u4").tobytes() + flat[changed].tobytes()
-        return flat.tobytes()
+        fields, payload = self._encoder.encode(picture)
+        head.update(fields)
+        return payload
 
     async def _state(self) -> None:
         run = self.run

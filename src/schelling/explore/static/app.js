@@ -361,10 +361,16 @@ function onState(msg) {
 }
 
 function showEquivalent(command, python) {
-  $("command").textContent = command || "(no command-line equivalent for this start: use the Python below)";
+  setText("command", command || "(no command-line equivalent for this start: use the Python below)");
   $("command").dataset.copyText = command || "";
-  $("python").textContent = python;
+  setText("python", python);
   $("python").dataset.copyText = python;
+}
+
+// a text changed only when it changes: every change costs the page a layout
+function setText(id, text) {
+  const el = $(id);
+  if (el.textContent !== text) el.textContent = text;
 }
 
 function onTheory(msg) {
@@ -397,8 +403,13 @@ function onFrame(head, payload) {
       for (let k = 0; k < m; k++) app.index[pos[k]] = codes[k];
       if (!app.redrawAll) (app.changed = app.changed || []).push(pos);
     } else {
-      app.index = payload.slice();
-      app.redrawAll = true;
+      // coloured as it is unpacked, into the picture drawn last, when it has the size
+      const img = app.image;
+      const paint = !!img && img.width === head.width && img.height === head.height;
+      app.index = unpackIndex(payload, n, head.bits || 8, app.index,
+                              paint ? new Uint32Array(img.data.buffer) : null);
+      app.redrawAll = !paint;
+      app.changed = [];
     }
   }
   app.pending = {head, payload: head.kind === "image" ? null : payload.slice()};
@@ -406,6 +417,33 @@ function onFrame(head, payload) {
     app.drawScheduled = true;
     requestAnimationFrame(drawPending);
   }
+}
+
+// a picture packed at `bits` (1, 2, 4 or 8) bits a pixel, the low bits first (frames.py), as
+// a byte a pixel, into `into` when it has the size; with `rgba`, coloured into it too (one pass)
+function unpackIndex(bytes, n, bits, into, rgba) {
+  const out = into && into.length === n ? into : new Uint8Array(n);
+  const lut = palette();
+  if (bits === 8) {
+    out.set(bytes.subarray(0, n));
+    if (rgba) for (let i = 0; i < n; i++) rgba[i] = lut[out[i]];
+    return out;
+  }
+  const per = 8 / bits, mask = (1 << bits) - 1, full = Math.floor(n / per);
+  let i = 0;
+  if (rgba) {
+    for (let j = 0; j < full; j++) {
+      let v = bytes[j];
+      for (let k = 0; k < per; k++, v >>= bits, i++) { const c = v & mask; out[i] = c; rgba[i] = lut[c]; }
+    }
+  } else {
+    for (let j = 0; j < full; j++) {
+      let v = bytes[j];
+      for (let k = 0; k < per; k++, v >>= bits) out[i++] = v & mask;
+    }
+  }
+  for (let v = bytes[full]; i < n; v >>= bits, i++) { out[i] = v & mask; if (rgba) rgba[i] = lut[out[i]]; }
+  return out;
 }
 
 function drawPending() {
@@ -422,14 +460,13 @@ function drawPending() {
   }
   app.lastFrame = h;
   app.tNow = h.t;
-  schedulePlots();
-  $("t").textContent = formatTime(h.t);
+  schedulePlots();  // the equivalent command and Python follow with the plots
+  setText("t", formatTime(h.t));
   app.framesDrawn += 1;
-  $("frames").textContent = String(app.framesDrawn);
-  $("runstatus").textContent = h.status || "";
-  if (h.command !== undefined) showEquivalent(h.command, h.python);
+  setText("frames", String(app.framesDrawn));
+  setText("runstatus", h.status || "");
   const st = h.stats || {};
-  $("rate").textContent = st.playing ? rateText(st) : "";
+  setText("rate", st.playing ? rateText(st) : "");
   if (app.state && app.state.playing !== st.playing && !st.playing) {
     $("play").textContent = "Play"; $("play").classList.remove("playing");
   }
@@ -449,6 +486,9 @@ function schedulePlots() {
 function drawPlots() {
   app.plotStamp = performance.now();
   const h = app.lastFrame || {};
+  // the lines of code that make this run: with the plots (ten times a second at most), not
+  // with every frame, as each change of text lays the page out again
+  if (h.command !== undefined) showEquivalent(h.command, h.python);
   for (const p of app.plots) p.draw(app.series, app.theory, {logx: $("logt").checked, tNow: app.tNow, tEnd: h.t_end});
   app.plotsDrawn = (app.plotsDrawn || 0) + 1;
 }
