@@ -58,7 +58,7 @@ def test_every_table_is_made_from_the_summary(tiny, tmp_path):
 
 
 def test_the_shipped_summary_says_how_it_was_drawn(shipped):
-    assert shipped.attrs["seed"] == ft.SEED
+    assert int(shipped.attrs["seed"]) == ft.SEED
     assert ft.ENGINE in shipped.attrs["engine"]
     assert shipped.attrs["schelling_version"]
     params = json.loads(shipped.attrs["parameters"])

@@ -88,6 +88,7 @@ def _se(value: float, se: float, digits: int = 3) -> str:
     """0.098(3): the standard error in the last digit."""
     if not math.isfinite(value):
         return "-"
+    value = value + 0.0 if round(value, digits) != 0 else 0.0  # no "-0.000"
     if not math.isfinite(se):
         return f"{value:.{digits}f}"
     return f"{value:.{digits}f}({round(se * 10**digits):d})"
@@ -364,7 +365,8 @@ def _in_short_below(ds: xr.Dataset, activation: dict[str, Any]) -> str:
     return (f"3. *Below rho_c a finite city is absorbed, after which it cannot unjam.* Of "
             f"{t['cities']} cities below rho_c in the main study, {t['absorbed']} were absorbed "
             f"(the last at t = {t['last_absorption']:.0f}) and {t['unjammed']} unjammed; "
-            f"{t['undecided']} were undecided at t_max. Whether the chance to unjam first falls "
+            f"{t['undecided']} {'was' if t['undecided'] == 1 else 'were'} undecided at t_max. "
+            f"Whether the chance to unjam first falls "
             f"like exp(-c N) (activation) or as the Gaussian tail of the transition, a separate "
             f"run of {cities} cities at three fixed distances below rho_c cannot tell: "
             f"activation's deviance is {act['deviance']:.1f} for {act['dof']} dof "
