@@ -13,7 +13,7 @@ from __future__ import annotations
 from ._lazy import lazy_exports
 
 #: The release. Bumped whenever a default changes the numbers a seed draws (CHANGELOG.md).
-__version__ = "0.2.0"
+__version__ = "0.3.0"
 
 
 from .errors import SchellingError
