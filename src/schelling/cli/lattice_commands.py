@@ -45,31 +45,36 @@ def _lattice(args: argparse.Namespace) -> Any:
 
 def _simulate(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
     lat = _lattice(args)
-    ens = lat.simulate(args.rho, args.t_max, replicates=args.replicates, seed=args.seed,
-                       first_replicate=args.first_replicate, record_every=args.record_every,
-                       snapshots=args.snapshots, s_every=args.s_every, progress=args.progress)
-    out = str(ens.save(args.out)) if args.out else None
-    summary = ens.summary()
+    options = {"replicates": args.replicates, "seed": args.seed,
+               "first_replicate": args.first_replicate, "record_every": args.record_every,
+               "snapshots": args.snapshots, "s_every": args.s_every, "progress": args.progress}
+    out = None
+    if args.out:
+        ens = lat.simulate(args.rho, args.t_max, **options)
+        out = str(ens.save(args.out))
+        end = ens.final()
+    else:  # only the end of the runs is printed: no series recorded, no Dataset built
+        end = lat.simulate_final(args.rho, args.t_max, **options)
+    summary = end.summary()
     nA, nB = lat.agent_counts(args.rho)
     payload: dict[str, Any] = {
         "model": "Lattice", **lat.parameters, "move_rule": lat.move_rule.describe(),
         "rho": args.rho, "N_A": nA, "N_B": nB,
         **summary,
-        "x_final": ens.x_final.tolist(),
-        "frozen": ens.data["frozen"].values.tolist(),
-        "t_frozen": [None if math.isnan(v) else float(v) for v in ens.data["t_frozen"].values],
-        "replicate_ids": ens.data["replicate"].values.tolist(),
-        "time_unit": ens.data.attrs["time_unit"],
-        "snapshot_times": (ens.data["snapshot_time"].values.tolist()
-                           if "snapshot_time" in ens.data.coords else []),
+        "x_final": end.x_final.tolist(),
+        "frozen": end.frozen.tolist(),
+        "t_frozen": [None if math.isnan(v) else float(v) for v in end.t_frozen],
+        "replicate_ids": end.replicate_ids.tolist(),
+        "time_unit": end.time_unit,
+        "snapshot_times": end.snapshot_times.tolist(),
         "out": out,
     }
-    n = ens.n_replicates
+    n = end.n_replicates
     sem = summary["x_final_sem"]
     lines = [
         f"Lattice {lat.L}x{lat.L}, {lat.boundary} edges, {lat.neighbourhood} radius "
         f"{lat.radius}, rule {lat.rule_label}, rho={args.rho:g} ({nA} A + {nB} B), "
-        f"seed {ens.seed}",
+        f"seed {end.seed}",
         f"  x(t_max={args.t_max:g}) = {summary['x_final_mean']:.6g}"
         + ("" if math.isnan(sem) else f" +- {sem:.2g} (sem)") + f" over {n} replicate(s)",
         f"  s = {summary['s_final_mean']:.4g}, unhappy = {summary['unhappy_final_mean']:.4g}, "

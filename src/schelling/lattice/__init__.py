@@ -29,10 +29,12 @@ _LAZY: dict[str, str] = {
     "animate": ".plotting",
     "plot_snapshot": ".plotting",
     "LatticeEnsemble": ".stochastic",
+    "LatticeFinal": ".stochastic",
     "LatticeObservation": ".stochastic",
     "LatticeRun": ".stochastic",
     "random_city": ".stochastic",
     "simulate": ".stochastic",
+    "simulate_final": ".stochastic",
 }
 
 
@@ -43,6 +45,7 @@ __all__ = [
     "AcceptableVacancies",
     "Lattice",
     "LatticeEnsemble",
+    "LatticeFinal",
     "LatticeObservation",
     "LatticeRun",
     "acceptable_vacancies",
@@ -56,5 +59,6 @@ __all__ = [
     "random_city",
     "segregation_coefficient",
     "simulate",
+    "simulate_final",
     "unhappy_fraction",
 ]

@@ -83,7 +83,7 @@ from .definition import (
 from .stochastic import LatticeEnsemble
 
 if TYPE_CHECKING:
-    from .stochastic import LatticeRun
+    from .stochastic import LatticeFinal, LatticeRun
 
 __all__ = [
     "BOUNDARIES",
@@ -176,6 +176,13 @@ class Lattice(LatticeParams):
         from .stochastic import simulate
 
         return simulate(self, rho, t_max, **kwargs)
+
+    def simulate_final(self, rho: float, t_max: float, **kwargs: Any) -> LatticeFinal:
+        """:meth:`simulate` keeping only the end of the runs (no Dataset); see
+        :func:`schelling.lattice.stochastic.simulate_final`."""
+        from .stochastic import simulate_final
+
+        return simulate_final(self, rho, t_max, **kwargs)
 
     def explore(self, **params: Any) -> Any:
         """The live explorer on this model in a notebook cell; ``params`` set its controls

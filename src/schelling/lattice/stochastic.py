@@ -28,7 +28,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import xarray as xr
 
 from .. import rules as _rules
 from ..errors import SchellingError
@@ -598,20 +597,72 @@ class LatticeEnsemble(InterfaceEnsemble):
 
     def summary(self) -> dict[str, Any]:
         """The numbers a command prints: final x, s, unhappy fraction, frozen fraction, seed."""
-        final = self.data.isel(t=-1)
-        out: dict[str, Any] = {
-            "x_final_mean": self.x_final_mean,
-            "x_final_sem": self.x_final_sem,
-            "s_final_mean": float(final["s"].mean()),
-            "unhappy_final_mean": float(final["unhappy"].mean()),
-            "frozen_fraction": self.frozen_fraction,
-            "t_frozen_mean": float(np.nanmean(self.data["t_frozen"].values))
-            if np.any(self.data["frozen"].values) else None,
-            "replicates": self.n_replicates,
-            "t_max": float(self.data["t"].values[-1]),
-            "seed": self.seed,
-        }
-        return out
+        return self.final().summary()
+
+    def final(self) -> LatticeFinal:
+        """The end of the runs (:class:`LatticeFinal`, as :func:`simulate_final` gives it)."""
+        d = self.data
+        last = d.isel(t=-1)
+        return LatticeFinal(
+            seed=self.seed, replicate_ids=d["replicate"].values, x_final=self.x_final,
+            s_final=last["s"].values, unhappy_final=last["unhappy"].values,
+            frozen=d["frozen"].values, t_frozen=d["t_frozen"].values,
+            t_max=float(d["t"].values[-1]), time_unit=d.attrs.get("time_unit", ""),
+            snapshot_times=d["snapshot_time"].values if "snapshot_time" in d.coords
+            else np.zeros(0))
+
+
+def _nanmean(v: np.ndarray) -> float:
+    """The mean of the non-NaN values (NaN if none, silently), as xarray's ``mean`` takes it."""
+    v = np.asarray(v, dtype=float)
+    keep = ~np.isnan(v)
+    return float(np.nanmean(v)) if keep.any() else math.nan
+
+
+def _summary(x_final: np.ndarray, s_final: np.ndarray, unhappy_final: np.ndarray,
+             frozen: np.ndarray, t_frozen: np.ndarray, t_max: float, seed: int
+             ) -> dict[str, Any]:
+    """:meth:`LatticeEnsemble.summary` from the final records (shared with
+    :class:`LatticeFinal`, so the two print the same digits)."""
+    n = x_final.size
+    return {
+        "x_final_mean": float(np.mean(x_final)),
+        "x_final_sem": float(np.std(x_final, ddof=1) / math.sqrt(n)) if n > 1 else math.nan,
+        "s_final_mean": _nanmean(s_final),
+        "unhappy_final_mean": _nanmean(unhappy_final),
+        "frozen_fraction": float(np.mean(frozen)),
+        "t_frozen_mean": float(np.nanmean(t_frozen)) if np.any(frozen) else None,
+        "replicates": int(n),
+        "t_max": float(t_max),
+        "seed": int(seed),
+    }
+
+
+@dataclass(frozen=True)
+class LatticeFinal:
+    """The end of :func:`simulate`'s runs, without the series recorded on the way: what
+    :func:`simulate_final` returns, and a command prints. The same seed gives the same numbers
+    as ``simulate(...).summary()`` and its ``x_final``, ``frozen``, ``t_frozen``."""
+
+    seed: int
+    replicate_ids: np.ndarray
+    x_final: np.ndarray
+    s_final: np.ndarray
+    unhappy_final: np.ndarray
+    frozen: np.ndarray
+    t_frozen: np.ndarray
+    t_max: float
+    time_unit: str
+    snapshot_times: np.ndarray
+
+    @property
+    def n_replicates(self) -> int:
+        return int(self.replicate_ids.size)
+
+    def summary(self) -> dict[str, Any]:
+        """As :meth:`LatticeEnsemble.summary`."""
+        return _summary(self.x_final, self.s_final, self.unhappy_final, self.frozen,
+                        self.t_frozen, self.t_max, self.seed)
 
 
 def _replicate_ids(replicates: int | None, replicate_ids: Sequence[int] | None,
@@ -696,24 +747,10 @@ def simulate(
     constant, ``accepted`` drops to 0). Time: L*L steps a unit (random pairs), sweeps (sweep
     schedule). ``keep_final=False`` leaves out the final cities (L*L bytes a replicate).
     """
-    check_lattice_simulation(lattice.L, replicates, t_max, record_every, snapshots, keep_final,
-                             first_replicate, replicate_ids)
-    reps = _replicate_ids(replicates, replicate_ids, first_replicate)
-    replicates = int(reps.size)
-    rho = check_rho(rho)
-    NA, NB = agent_counts(lattice, rho)
-    sched = _schedule(lattice, t_max, record_every, snapshots, s_every,
-                      NA + NB if lattice.destination == "choose" else None)
-    seed_used = resolve_seed(seed)
-    runs: list[_Record] = []
-    total = int(sched.boundaries[-1]) * replicates
-    unit = "attempts" if lattice.scheme == "pairs" else "sweeps"
-    engine = LatticeRun(lattice)
-    label = lattice.preset or lattice.move_rule.name
-    with bar(total=total, desc=f"lattice {label}", enabled=progress, unit=unit) as b:
-        for rep in reps:
-            engine.start(rho, seed_used, int(rep))
-            runs.append(record_replicate(engine, sched, tick=b.update))
+    reps, rho, (NA, NB), sched, seed_used, runs = _run(
+        lattice, rho, t_max, replicates, seed, replicate_ids, first_replicate, record_every,
+        snapshots, s_every, keep_final, progress, final_only=False)
+    import xarray as xr  # here, not at the top: simulate_final builds no Dataset
 
     data = _ensemble_data(runs, sched, keep_final)
     coords: dict[str, Any] = {"replicate": reps, "t": sched.t}
@@ -721,14 +758,90 @@ def simulate(
         coords["snapshot_time"] = sched.snapshot_t
     params = {**lattice.parameters, "rho": rho, "t_max": float(t_max),
               "record_every": float(sched.t[1] - sched.t[0]) if sched.t.size > 1 else None,
-              "s_every": sched.s_every, "replicates": int(replicates)}
+              "s_every": sched.s_every, "replicates": int(reps.size)}
     attrs = provenance(
         model="lattice", parameters=params, seed=seed_used,
         engine="numba choose" if lattice.destination == "choose" else f"numba {lattice.scheme}",
-        N_A=NA, N_B=NB,
-        time_unit="sweeps over all agents" if lattice.scheme == "sweep"
-        else "N_agents agent draws (one attempt per agent)" if lattice.destination == "choose"
-        else "L*L attempted moves",
-        **lattice.rule_provenance,
+        N_A=NA, N_B=NB, time_unit=_time_unit(lattice), **lattice.rule_provenance,
     )
     return LatticeEnsemble(xr.Dataset(data, coords=coords, attrs=attrs))
+
+
+def simulate_final(
+    lattice: LatticeParams,
+    rho: float,
+    t_max: float,
+    *,
+    replicates: int | None = None,
+    seed: SeedLike = None,
+    replicate_ids: Sequence[int] | None = None,
+    first_replicate: int = 0,
+    record_every: float | None = None,
+    snapshots: Sequence[float] | None = None,
+    s_every: float | None = None,
+    progress: bool | None = None,
+) -> LatticeFinal:
+    """The runs of :func:`simulate` (same arguments, checked alike), keeping only their end:
+    x, s, the unhappy fraction, ``frozen`` and ``t_frozen`` at t_max (:class:`LatticeFinal`).
+
+    Nothing is recorded on the way (the runs go to t_max in one chunk: the kernels give the same
+    run however it is cut, :class:`LatticeRun`) and no Dataset is built, so it costs the kernel,
+    one cluster labelling for s, and the start-up: what ``schelling simulate lattice`` needs
+    when it writes no file. ``record_every``, ``snapshots`` and ``s_every`` are only checked.
+    """
+    reps, _, _, sched, seed_used, runs = _run(
+        lattice, rho, t_max, replicates, seed, replicate_ids, first_replicate, record_every,
+        snapshots, s_every, True, progress, final_only=True)
+    return LatticeFinal(
+        seed=seed_used, replicate_ids=reps,
+        x_final=np.array([r.x[-1] for r in runs]), s_final=np.array([r.s[-1] for r in runs]),
+        unhappy_final=np.array([r.unhappy[-1] for r in runs]),
+        frozen=np.array([r.frozen for r in runs], dtype=bool),
+        t_frozen=np.array([r.t_frozen for r in runs], dtype=float),
+        t_max=float(sched.t[-1]), time_unit=_time_unit(lattice),
+        snapshot_times=sched.snapshot_t)
+
+
+def _time_unit(lattice: LatticeParams) -> str:
+    if lattice.scheme == "sweep":
+        return "sweeps over all agents"
+    if lattice.destination == "choose":
+        return "N_agents agent draws (one attempt per agent)"
+    return "L*L attempted moves"
+
+
+def _final_schedule(sched: _Schedule) -> _Schedule:
+    """``sched`` cut down to its last record (t_max, with s), no snapshots."""
+    last = sched.record_steps[-1:]
+    return _Schedule(t=sched.t[-1:], record_steps=last, with_s=np.ones(1, dtype=bool),
+                     s_every=sched.s_every, snapshot_t=np.zeros(0),
+                     snapshot_steps=np.zeros(0, dtype=np.int64), boundaries=last,
+                     steps_per_unit=sched.steps_per_unit)
+
+
+def _run(lattice: LatticeParams, rho: float, t_max: float, replicates: int | None,
+         seed: SeedLike, replicate_ids: Sequence[int] | None, first_replicate: int,
+         record_every: float | None, snapshots: Sequence[float] | None,
+         s_every: float | None, keep_final: bool, progress: bool | None, final_only: bool
+         ) -> tuple[np.ndarray, float, tuple[int, int], _Schedule, int, list[_Record]]:
+    """Check the arguments of :func:`simulate` and run its replicates along its schedule (or,
+    ``final_only``, to t_max in one chunk)."""
+    check_lattice_simulation(lattice.L, replicates, t_max, record_every, snapshots, keep_final,
+                             first_replicate, replicate_ids)
+    reps = _replicate_ids(replicates, replicate_ids, first_replicate)
+    rho = check_rho(rho)
+    NA, NB = agent_counts(lattice, rho)
+    sched = _schedule(lattice, t_max, record_every, snapshots, s_every,
+                      NA + NB if lattice.destination == "choose" else None)
+    walk = _final_schedule(sched) if final_only else sched
+    seed_used = resolve_seed(seed)
+    runs: list[_Record] = []
+    total = int(sched.boundaries[-1]) * int(reps.size)
+    unit = "attempts" if lattice.scheme == "pairs" else "sweeps"
+    engine = LatticeRun(lattice)
+    label = lattice.preset or lattice.move_rule.name
+    with bar(total=total, desc=f"lattice {label}", enabled=progress, unit=unit) as b:
+        for rep in reps:
+            engine.start(rho, seed_used, int(rep))
+            runs.append(record_replicate(engine, walk, tick=b.update))
+    return reps, rho, (NA, NB), sched, seed_used, runs
