@@ -15,7 +15,6 @@ import pytest
 from schelling import rules
 from schelling.cli import main
 from schelling.lattice import Lattice, observables, stochastic
-from schelling.lattice import _kernels as K
 
 CASES = [
     (Lattice(24), 0.3, 30.0, {}),                                       # twin, keeps moving
@@ -140,7 +139,7 @@ def _wrong_gate(tab):
 @pytest.mark.parametrize("lat", [c[0] for c in CASES])
 def test_the_gate_of_run_pairs(lat):
     tab = lat.tables
-    gate = K.pair_gate(tab.dest, tab.factorised, tab.uses_like)
+    gate = tab.pair_gate
     assert np.array_equal(gate > 0, _gate_by_definition(tab))
     assert not np.array_equal(_wrong_gate(tab) > 0, _gate_by_definition(tab))
     if tab.factorised and not tab.uses_like:  # the gate is the destination factor

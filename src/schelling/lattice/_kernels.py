@@ -277,20 +277,6 @@ def move_probability(cell, i, j, L, periodic, radius, moore, nxt, dest, orig, co
                         origin_one)
 
 
-def pair_gate(dest: np.ndarray, factorised: bool, uses_like: bool) -> np.ndarray:
-    """The gate of :func:`run_pairs`: ``gate[t, c]`` (t the type at the first site drawn, c the
-    state of the second) is 0 unless t is an agent's type and c a vacancy's state, and, for a
-    factorised rule that ignores the mover's own like neighbour, the destination factor
-    ``dest[t - 1, c]`` is positive (then it is that factor; else 1)."""
-    n_states = dest.shape[1]
-    vacant = np.arange(n_states) % 3 == 0
-    gate = np.zeros((3, n_states))
-    for t in (1, 2):
-        factor = dest[t - 1] if factorised and not uses_like else np.ones(n_states)
-        gate[t] = np.where(vacant, factor, 0.0)
-    return gate
-
-
 @njit(cache=True)
 def run_pairs(cell, tot, L, periodic, dy, dx, radius, moore, nxt, dest, orig, comp, dcomp,
               pair, F, dF, opos, d0, d1, factorised, origin_one, uses_like, binary, mode,
@@ -306,8 +292,9 @@ def run_pairs(cell, tot, L, periodic, dy, dx, radius, moore, nxt, dest, orig, co
     attempts, then twice as many, ..., and at the end; the attempts after the freezing move are
     then not counted, as if it had stopped there.
 
-    ``gate[type of i, state of j]`` (:func:`pair_gate`) is 0 wherever the attempt cannot move,
-    so that one well-predicted branch drops most attempts (the move is then decided as before).
+    ``gate[type of i, state of j]`` (``KernelTables.pair_gate``) is 0 wherever the attempt
+    cannot move, so one well-predicted branch drops most attempts (the rest are decided as
+    before).
 
     Returns ``(accepted, attempts_done, frozen)``; ``attempts_done < n_attempts`` only if frozen.
     """

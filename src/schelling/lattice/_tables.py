@@ -129,6 +129,24 @@ class KernelTables:
             return np.uint8
         return np.uint16 if self.n_states <= 1 << 16 else np.uint32
 
+    @property
+    def pair_gate(self) -> np.ndarray:
+        """The gate of the random-pair kernel: ``gate[t, c]`` (t the type at the first site
+        drawn, c the state of the second) is 0 unless t is an agent's type and c a vacancy's
+        state and, for a factorised rule that ignores the mover's own like neighbour, the
+        destination factor ``dest[t - 1, c]`` is positive (then it is that factor; else 1).
+        ``(3, n_states)`` float64, read-only, cached."""
+        out = self._cache.get("gate")
+        if out is None:
+            vacant = np.arange(self.n_states) % 3 == 0
+            gate = np.zeros((3, self.n_states))
+            for t in (1, 2):
+                factor = self.dest[t - 1] if self.factorised and not self.uses_like \
+                    else np.ones(self.n_states)
+                gate[t] = np.where(vacant, factor, 0.0)
+            out = self._cache.setdefault("gate", _readonly(gate))
+        return out
+
     def counters(self, n_A: int, n_B: int) -> np.ndarray:
         """The counter table for a city of ``n_A`` A and ``n_B`` B agents: ``(n_states, 4)``
         int64 (module docstring; read-only, cached)."""

@@ -156,7 +156,6 @@ class LatticeRun:
                           np.ascontiguousarray(dx), lattice.radius,
                           lattice.neighbourhood == "moore")
         self._rule_args = (tab.next, tab.dest, tab.orig, tab.comp, tab.dcomp, tab.pair)
-        self._gate = K.pair_gate(tab.dest, tab.factorised, tab.uses_like)
         self._cell = np.zeros(lattice.n_sites, dtype=tab.dtype)
         self._flat = np.zeros(lattice.n_sites, dtype=np.int8)
         self._moves = np.zeros(16, dtype=np.int64)
@@ -270,7 +269,7 @@ class LatticeRun:
                     self._F, self._dF, tab.d0, tab.d1, tab.mode == MOVERS, steps, self._rng)
             else:
                 moved, done, frozen = K.run_pairs(*state, *self._geometry, *rule, tab.binary,
-                                                  tab.mode, steps, self._rng, self._gate)
+                                                  tab.mode, steps, self._rng, tab.pair_gate)
             if frozen:
                 self.frozen = True
                 self.t_frozen = (self.steps + done) / self.steps_per_unit
