@@ -8,7 +8,8 @@ both see the same machine. Cases:
 1. **The whole command** ``schelling simulate lattice --L 1000 --rho 0.3 --t-max 200
    --replicates 1`` with its default recording: L*L*t_max = 2e8 attempts over the wall time
    and over the CPU time of the whole process (start-up, imports, the run, the records, the
-   summary). Target: at least 3e7 attempts/s.
+   summary). Target: at least 3e7 attempts/s. Then, for this version, where that time goes:
+   the pieces of the command's path timed one after the other in a fresh process.
 2. **The kernel**: attempted moves per CPU second of one replicate from a random city,
    recording only at t = 0 and t_max (twin at L = 100, 1000 and rho = 0.1, 0.2, 0.3; gauvin at
    rho = 0.2). A city that freezes stops early (the rate counts the attempts until it froze).
@@ -60,6 +61,29 @@ frozen = bool(ens.data["frozen"].values[0])
 done = (float(ens.data["t_frozen"].values[0]) if frozen else t_max) * L * L
 print(json.dumps({"attempts": done, "cpu_seconds": cpu, "frozen": frozen,
                   "accepted": float(ens.data["accepted"].values[0, -1])}))
+"""
+
+# Where the whole command's time goes (this version: the path the command takes without --out),
+# piece by piece in one fresh process, CPU and wall.
+PIECES_SNIPPET = """
+import json, time
+marks = [("start", time.process_time(), time.perf_counter())]
+def mark(name):
+    marks.append((name, time.process_time(), time.perf_counter()))
+import numpy
+mark("importing numpy")
+import schelling.cli.lattice_commands
+from schelling.lattice import Lattice, stochastic
+mark("importing the command and the lattice (numba)")
+lat = Lattice(1000)
+run = stochastic.LatticeRun(lat).start(0.3, 1, 0)
+mark("building the city (and numba's first call)")
+run.advance(200 * lat.n_sites)
+mark("the kernel, 2e8 attempts")
+obs = run.observe()
+mark("x, s, unhappy at the end")
+print(json.dumps({name: {"cpu_seconds": c - marks[k][1], "wall_seconds": w - marks[k][2]}
+                  for k, (name, c, w) in enumerate(marks[1:])}))
 """
 
 CLASSIC_SNIPPET = """
@@ -168,6 +192,10 @@ def main() -> None:
                             **{name: {"runs": rows, "best_wall": _best(rows, "wall_seconds"),
                                       "best_cpu": _best(rows, "cpu_seconds")}
                                for name, rows in runs.items()}}
+    pieces = [_run_json(SRC, PIECES_SNIPPET) for _ in range(repeats)]
+    out["whole_command"]["this_pieces"] = {  # the run with the least kernel CPU time
+        "note": "one fresh process of this version, the command's path without --out",
+        **min(pieces, key=lambda p: p["the kernel, 2e8 attempts"]["cpu_seconds"])}
     # 2. the kernel
     cases = [("twin", L, rho) for L in (100, 1000) for rho in (0.1, 0.2, 0.3)]
     cases += [("gauvin", L, 0.2) for L in (100, 1000)]
@@ -220,6 +248,11 @@ def _print(out: dict, names: list[str]) -> None:
     for label, best, key in (("wall seconds", "best_wall", "wall_seconds"),
                              ("CPU seconds", "best_cpu", "cpu_seconds")):
         print(f"{label:>26} " + "  ".join(f"{w[n][best][key]:>12.2f}" for n in names))
+    pieces = {k: v for k, v in w.get("this_pieces", {}).items() if k != "note"}
+    if pieces:
+        print(f"\n{'where the time goes (this)':>52}   CPU s   wall s")
+        for name, p in pieces.items():
+            print(f"{name:>52}  {p['cpu_seconds']:6.3f}  {p['wall_seconds']:7.3f}")
     print("\n2. the kernel: attempted moves per CPU second (records at the ends only)")
     print(f"{'rule':>7} {'L':>5} {'rho':>5} {head}   frozen accepted")
     for r in out["kernel"]:

@@ -228,18 +228,29 @@ def lattice_command_table(root: Path) -> str:
     w, names = data["whole_command"], _lattice_names(data)
     head = [""] + [_baseline_label(data) if n == "baseline" else "now" for n in names]
     wall = [w[n]["best_wall"] for n in names]
+    cpu = [w[n]["best_cpu"] for n in names]
     rows = [["attempts per wall second"] + [sci(x["attempts_per_wall_second"]) for x in wall],
+            ["attempts per CPU second"] + [sci(x["attempts_per_cpu_second"]) for x in cpu],
             ["wall seconds"] + [f"{x['wall_seconds']:.2f}" for x in wall],
-            ["CPU seconds"] + [f"{w[n]['best_cpu']['cpu_seconds']:.2f}" for n in names]]
+            ["CPU seconds"] + [f"{x['cpu_seconds']:.2f}" for x in cpu]]
     if len(names) == 2:
         head.append("ratio")
-        speeds = [x["attempts_per_wall_second"] for x in wall]
-        rows[0].append(f"{speeds[1] / speeds[0]:.2f}×")
-        rows[1].append("")
+        for row, best, key in ((rows[0], wall, "attempts_per_wall_second"),
+                               (rows[1], cpu, "attempts_per_cpu_second")):
+            row.append(f"{best[1][key] / best[0][key]:.2f}×")
         rows[2].append("")
+        rows[3].append("")
     runs = len(w[names[-1]]["runs"])
-    return (f"`{w['command']}` ({sci(w['attempts'])} attempted moves), best of {runs}:\n\n"
-            + _table(head, rows) + "\n\n" + machine_line(data) + "\n")
+    all_wall = ", ".join(f"{r['wall_seconds']:.2f}" for r in w[names[-1]]["runs"])
+    text = (f"`{w['command']}` ({sci(w['attempts'])} attempted moves), best of {runs} "
+            f"(now, every run: {all_wall} s wall):\n\n" + _table(head, rows))
+    pieces = {k: v for k, v in w.get("this_pieces", {}).items() if k != "note"}
+    if pieces:
+        text += ("\n\nWhere the time goes now (the command's path, piece by piece in one fresh "
+                 "process):\n\n" + _table(["piece", "CPU seconds", "wall seconds"], [
+                     [name, f"{p['cpu_seconds']:.3f}", f"{p['wall_seconds']:.3f}"]
+                     for name, p in pieces.items()]))
+    return text + "\n\n" + machine_line(data) + "\n"
 
 
 @_guarded("bench_lattice.py --baseline DIR/src", "bench_lattice.json")
