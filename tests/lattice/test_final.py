@@ -145,3 +145,30 @@ def test_the_gate_of_run_pairs(lat):
     if tab.factorised and not tab.uses_like:  # the gate is the destination factor
         assert np.array_equal(gate[1:], np.where(gate[1:] > 0, tab.dest, 0.0))
     assert math.isfinite(gate.sum())
+
+
+PROBE = """
+import json, sys
+from schelling.cli import main
+assert main({argv!r}) == 0
+print()
+print(json.dumps(sorted(sys.modules)))
+"""
+
+
+def _modules_after(argv):
+    """The modules loaded once the command has run in a fresh interpreter."""
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", PROBE.format(argv=argv)], capture_output=True,
+                         text=True, check=True).stdout.splitlines()
+    return {m.split(".")[0] for m in json.loads(out[-1])}
+
+
+@pytest.mark.integration
+def test_the_command_builds_a_dataset_only_to_write_one(tmp_path):
+    argv = ["simulate", "lattice", "--L", "20", "--rho", "0.2", "--t-max", "5", "--seed", "1"]
+    plain = _modules_after(argv)
+    assert "numba" in plain and not {"xarray", "dask"} & plain
+    assert "xarray" in _modules_after([*argv, "--out", str(tmp_path / "r.nc")])  # it can see it
