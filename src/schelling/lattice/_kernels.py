@@ -280,7 +280,7 @@ def move_probability(cell, i, j, L, periodic, radius, moore, nxt, dest, orig, co
 @njit(cache=True)
 def run_pairs(cell, tot, L, periodic, dy, dx, radius, moore, nxt, dest, orig, comp, dcomp,
               pair, F, dF, opos, d0, d1, factorised, origin_one, uses_like, binary, mode,
-              n_attempts, rng):
+              n_attempts, rng, gate):
     """``n_attempts`` steps of the random-pair schedule; docs/conventions.md, "Lattice rules".
 
     A step draws site i then site j, uniformly; if i holds an agent of type t and j is vacant,
@@ -291,6 +291,10 @@ def run_pairs(cell, tot, L, periodic, dy, dx, radius, moore, nxt, dest, orig, co
     (:data:`UNKNOWN`) by a scan of the city (:func:`acceptable_exact`) after ``L*L`` idle
     attempts, then twice as many, ..., and at the end; the attempts after the freezing move are
     then not counted, as if it had stopped there.
+
+    ``gate[type of i, state of j]`` (``KernelTables.pair_gate``) is 0 wherever the attempt
+    cannot move, so one well-predicted branch drops most attempts (the rest are decided as
+    before).
 
     Returns ``(accepted, attempts_done, frozen)``; ``attempts_done < n_attempts`` only if frozen.
     """
@@ -345,9 +349,9 @@ def run_pairs(cell, tot, L, periodic, dy, dx, radius, moore, nxt, dest, orig, co
             ci = np.int64(cell[i])
             cj = np.int64(cell[j])
         t = ci % 3
-        if t == 0:
-            continue
-        if cj % 3 != 0:
+        # one branch instead of three (mover? vacancy? p > 0?): taken by most attempts, so well
+        # predicted; the three, each taken at random, cost a mispredicted branch an attempt
+        if gate[t, cj] <= 0.0:
             continue
         if uses_like and _adjacent(i, j, L, periodic, radius, moore):
             cj = nxt[1 if t == 1 else 3, cj]  # one like neighbour fewer: the mover's old site
