@@ -343,6 +343,7 @@ def test_the_site_reading_passes_its_own_law():
 def test_the_command_line_and_the_sweep_options(capsys):
     import json
 
+    import schelling.studies.kinds  # noqa: F401  (registers the studies' kind lattice.regime)
     from schelling.cli import main
     from schelling.lattice import lattice_from_options
     from schelling.sweep.tasks import get_kind
