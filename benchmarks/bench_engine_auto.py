@@ -1,4 +1,4 @@
-"""engine="auto" of Model A beside the two engines it chooses between.
+"""engine="auto" of Model A beside the engines it chooses between, this version against a baseline.
 
 1. The cost model behind auto's choice (schelling.wellmixed.stochastic, AUTO_*): from
    random cities at rho = 0.1 .. 0.7 (K = 9, T = 3, N = 1000, t = 0 .. 200), the pairs
@@ -8,23 +8,31 @@
    rejection-free while the moves per step f < (c_p / c_r) q. Printed beside the
    constants the package uses.
 2. micro, pairs, rejection-free and auto side by side at rho = 0.05, 0.08, 0.2 (and 0.3,
-   0.5) in one run: N = 1000, t = 0 .. 500 and 0 .. 5000 (the existing benchmark's settings),
-   eight seeds each, the whole simulate() call (the random city included). Each engine
-   draws its own numbers, so at rho = 0.08 (where a city may or may not unjam by t = 5000,
-   and an unjammed one moves far more) the engines do different amounts of work: the
-   table shows the moves each made, and eight seeds average some of it out. Speed-ups are
-   ratios of times measured in this run; each time is the best of three identical runs
-   (CPU time of this process: the machine is shared).
+   0.5): N = 1000, t = 0 .. 500 and 0 .. 5000, eight seeds each, the whole simulate() call
+   (the random city included). Each engine draws its own numbers, so at rho = 0.08 (where
+   a city may or may not unjam by t = 5000, and an unjammed one moves far more) the
+   engines do different amounts of work: the table shows the moves each made. Speed-ups
+   are ratios of times measured in this run; each time is the best of REPEATS identical
+   runs (CPU time of the process: the machine is shared).
+
+With ``--baseline DIR/src`` (the ``src`` folder of another version, e.g. made with
+``git archive main src | tar -x -C ../base``) section 2 runs for both versions, each
+setting in a fresh subprocess with ``PYTHONPATH`` at that version's ``src``, the two
+versions alternating so that both see the same machine (only the public ``simulate`` is
+used there, which both have).
 
 Prints tables and writes benchmarks/results/bench_engine_auto.json.
 
-    python benchmarks/bench_engine_auto.py [--quick]
+    python benchmarks/bench_engine_auto.py [--baseline DIR/src] [--quick]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -37,7 +45,9 @@ from schelling.wellmixed import WellMixed
 from schelling.wellmixed import stochastic as S
 
 MODEL = WellMixed(K=9, T=3)
-REPEATS = 3
+REPEATS = 5
+SRC = Path(__file__).resolve().parent.parent / "src"
+SETTINGS = tuple((t, rho) for t in (500.0, 5000.0) for rho in (0.05, 0.08, 0.2, 0.3, 0.5))
 SEEDS = tuple(range(1, 9))
 ENGINES = ("micro", "pairs", "rejection-free", "auto")
 
@@ -90,48 +100,74 @@ def cost_model(N: int = 1000, t_max: float = 200.0) -> dict:
 
 
 def side_by_side(rho: float, t_max: float, N: int = 1000) -> dict:
-    """Section 2: the four engines on the same settings, SEEDS each."""
+    """Section 2: the four engines on the same settings, SEEDS each (times and moves also
+    seed by seed)."""
     row: dict = {"rho": rho, "N": N, "t_max": t_max}
     for engine in ENGINES:
-        total = 0.0
-        moves = 0
-        pairs_share = []
+        times, moves, pairs_share = [], [], []
         for seed in SEEDS:
             wall, ens = _best(lambda seed=seed, engine=engine: S.simulate(
                 MODEL, N=N, rho=rho, t_max=t_max, seed=seed, engine=engine, progress=False,
                 record_every=t_max / 10))
-            total += wall
-            moves += int(ens.data["moves"].values.sum())
+            times.append(wall)
+            moves.append(int(ens.data["moves"].values.sum()))
             if engine == "auto":
                 pairs_share.append(float(ens.data.attrs["auto_pairs_time_fraction"]))
-        row[f"{engine}_s"] = total
-        row[f"{engine}_moves"] = moves
+        row[f"{engine}_s"] = float(sum(times))
+        row[f"{engine}_moves"] = int(sum(moves))
+        row[f"{engine}_s_per_seed"] = times
+        row[f"{engine}_moves_per_seed"] = moves
         if engine == "auto":
             row["auto_pairs_time_fraction"] = float(np.mean(pairs_share))
+            row["auto_pairs_share_per_seed"] = pairs_share
     row["f"] = row["micro_moves"] / (len(SEEDS) * N * t_max)
     row["rf_speedup"] = row["micro_s"] / row["rejection-free_s"]
     row["pairs_speedup"] = row["micro_s"] / row["pairs_s"]
     row["auto_speedup"] = row["micro_s"] / row["auto_s"]
     row["auto_vs_best_of_micro_rf"] = min(row["micro_s"], row["rejection-free_s"]) / row["auto_s"]
+    row["auto_vs_best_other"] = min(row[f"{e}_s"] for e in ENGINES if e != "auto") / row["auto_s"]
+    # where auto ran rejection-free throughout and drew the city rejection-free drew (the
+    # same moves): the two on the same work, seed by seed
+    same = [i for i, sh in enumerate(pairs_share)
+            if sh == 0.0 and moves_of(row, "auto", i) == moves_of(row, "rejection-free", i)]
+    row["seeds_rf_throughout_same_city"] = len(same)
+    row["auto_vs_rf_same_city"] = (
+        sum(row["rejection-free_s_per_seed"][i] for i in same)
+        / sum(row["auto_s_per_seed"][i] for i in same) if same else None)
     return row
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="shorter runs")
-    args = parser.parse_args()
-    _machine.start()
-    scale = 0.1 if args.quick else 1.0
-    for engine in ENGINES:  # warm up (compile)
+def moves_of(row: dict, engine: str, i: int) -> int:
+    return row[f"{engine}_moves_per_seed"][i]
+
+
+def _child(rho: float, t_max: float) -> None:
+    """In a subprocess: warm up, measure one setting, print its row as JSON."""
+    for engine in ENGINES:  # compile, or load the compiled kernels
         S.simulate(MODEL, N=50, rho=0.5, t_max=50.0, seed=1, engine=engine, progress=False)
+    row = side_by_side(rho, t_max)
+    row["schelling_version"] = schelling.__version__
+    print(json.dumps(row))
 
-    results: dict = {"schelling_version": schelling.__version__,
-                     "K": MODEL.K, "T": MODEL.T,
-                     "repeats": REPEATS, "seeds": len(SEEDS),
-                     "quick": args.quick}
 
-    cm = cost_model(t_max=200.0 * scale)
-    results["cost_model"] = cm
+def _in_subprocess(src: Path, rho: float, t_max: float) -> dict:
+    env = dict(os.environ, PYTHONPATH=str(src))
+    proc = subprocess.run([sys.executable, __file__, "--child", str(rho), str(t_max)],
+                          env=env, capture_output=True, text=True, check=False,
+                          cwd=Path(__file__).parent)
+    if proc.returncode != 0:
+        sys.exit(f"benchmark subprocess failed ({src}):\n{proc.stderr}")
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def _commit(folder: Path) -> str | None:
+    """The git commit of the checkout holding ``folder``, if it is one."""
+    proc = subprocess.run(["git", "-C", str(folder), "rev-parse", "--short", "HEAD"],
+                          capture_output=True, text=True, check=False)
+    return proc.stdout.strip() or None
+
+
+def _print_cost_model(cm: dict) -> None:
     print("1. cost model (CPU ns; N = 1000, t = 0 .. 200 from a random city)")
     print(f"   {'rho':>5} {'q':>7} {'f':>7} {'micro ns/step':>14} {'pairs ns/cand':>14} "
           f"{'r-free ns/move':>15}")
@@ -144,24 +180,75 @@ def main() -> None:
     print(f"   package constants: c_p = {pk['c_p']:g}, c_r = {pk['c_r']:g}, "
           f"ratio = {pk['ratio']:.3f}")
 
-    print(f"\n2. seconds for {len(SEEDS)} seeds (best of 3 each), N = 1000; f: micro's moves "
-          "per step; moves: made by rejection-free / by auto (thousands)")
-    print("   (speed-ups over micro; auto/best: over the faster of micro and rejection-free)")
+
+def _print_row(r: dict, before: dict | None) -> None:
+    was = (f" {before['auto_speedup']:5.2f}x {before['auto_vs_best_other']:8.2f}x"
+           if before else "")
+    if r.get("auto_vs_rf_same_city") is not None:
+        was += (f"  (same city as r-free, {r['seeds_rf_throughout_same_city']} seeds: "
+                f"{r['auto_vs_rf_same_city']:.3f}x"
+                + (f", before {before['auto_vs_rf_same_city']:.3f}x"
+                   if before and before.get("auto_vs_rf_same_city") else "") + ")")
+    print(f"   {r['rho']:5.2f} {'0 .. ' + format(r['t_max'], 'g'):>11} {r['f']:7.4f} "
+          f"{r['micro_s']:8.4f} {r['pairs_s']:8.4f} {r['rejection-free_s']:8.4f} "
+          f"{r['auto_s']:8.4f} {r['pairs_speedup']:5.2f}x {r['rf_speedup']:6.2f}x "
+          f"{r['auto_speedup']:5.2f}x {r['auto_vs_best_other']:8.2f}x "
+          f"{r['auto_pairs_time_fraction']:6.2f}{was}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="shorter runs")
+    parser.add_argument("--baseline", type=Path, default=None,
+                        help="src folder of the version to compare with")
+    parser.add_argument("--baseline-commit", default=None,
+                        help="the commit the baseline was exported from (for the record)")
+    parser.add_argument("--child", nargs=2, type=float, default=None, help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.child is not None:
+        _child(*args.child)
+        return
+    if args.baseline is not None and not (args.baseline / "schelling" / "wellmixed").is_dir():
+        sys.exit(f"--baseline must be a src folder holding schelling/; got {args.baseline}")
+    _machine.start()
+    scale = 0.1 if args.quick else 1.0
+    for engine in ENGINES:  # warm up (compile)
+        S.simulate(MODEL, N=50, rho=0.5, t_max=50.0, seed=1, engine=engine, progress=False)
+
+    results: dict = {"schelling_version": schelling.__version__,
+                     "K": MODEL.K, "T": MODEL.T,
+                     "repeats": REPEATS, "seeds": len(SEEDS),
+                     "quick": args.quick}
+
+    cm = cost_model(t_max=200.0 * scale)
+    results["cost_model"] = cm
+    _print_cost_model(cm)
+
+    print(f"\n2. CPU seconds for {len(SEEDS)} seeds (best of {REPEATS} each), N = 1000; f: "
+          "micro's moves per step; speed-ups over micro; auto/best: over the fastest other "
+          "engine" + ("; before: the baseline's auto (over micro, over its fastest other)"
+                      if args.baseline else ""))
     print(f"   {'rho':>5} {'t':>11} {'f':>7} {'micro':>8} {'pairs':>8} {'r-free':>8} "
           f"{'auto':>8} {'pairs':>6} {'r-free':>7} {'auto':>6} {'auto/best':>9} "
-          f"{'pairs share':>11} {'moves rf/auto':>14}")
-    rows = []
-    for t_max in (500 * scale, 5000 * scale):
-        for rho in (0.05, 0.08, 0.2, 0.3, 0.5):
-            r = side_by_side(rho, t_max)
-            rows.append(r)
-            print(f"   {rho:5.2f} {'0 .. ' + format(t_max, 'g'):>11} {r['f']:7.4f} "
-                  f"{r['micro_s']:8.4f} {r['pairs_s']:8.4f} {r['rejection-free_s']:8.4f} "
-                  f"{r['auto_s']:8.4f} {r['pairs_speedup']:5.2f}x {r['rf_speedup']:6.2f}x "
-                  f"{r['auto_speedup']:5.2f}x {r['auto_vs_best_of_micro_rf']:8.2f}x "
-                  f"{r['auto_pairs_time_fraction']:11.2f} "
-                  f"{r['rejection-free_moves'] / 1e3:7.0f}/{r['auto_moves'] / 1e3:<6.0f}")
+          f"{'pairs share':>6}" + (f" {'before':>6} {'b. /best':>9}" if args.baseline else ""))
+    rows, before_rows = [], []
+    for t_max, rho in SETTINGS:
+        t_max *= scale
+        if args.baseline is None:
+            r, before = side_by_side(rho, t_max), None
+        else:  # alternate: the baseline first on even settings, this version first on odd
+            order = [args.baseline, SRC] if len(rows) % 2 == 0 else [SRC, args.baseline]
+            got = {str(src): _in_subprocess(src, rho, t_max) for src in order}
+            r, before = got[str(SRC)], got[str(args.baseline)]
+            before_rows.append(before)
+        rows.append(r)
+        _print_row(r, before)
     results["side_by_side"] = rows
+    if args.baseline is not None:
+        results["baseline"] = {
+            "src": f"--baseline {args.baseline.name}/ (an exported src/)",
+            "commit": args.baseline_commit or _commit(args.baseline),
+            "side_by_side": before_rows}
     results["machine"] = _machine.describe()
 
     out = Path(__file__).parent / "results" / "bench_engine_auto.json"

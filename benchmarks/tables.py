@@ -176,20 +176,30 @@ def rules_table(root: Path) -> str:
 
 @_guarded("bench_engine_auto.py --quick", "bench_engine_auto.json")
 def engines_table(root: Path) -> str:
-    """The four exact engines side by side (CPU seconds for 8 seeds, best of 3)."""
+    """The four exact engines side by side (CPU seconds for 8 seeds, best of several), and,
+    when the run measured a baseline too, its auto beside this version's."""
     data = _results(root, "bench_engine_auto.json")
+    base = data.get("baseline")
+    before = base["side_by_side"] if base else [None] * len(data["side_by_side"])
     rows = []
-    for r in data["side_by_side"]:
-        rows.append([f"{r['rho']:g}, t = 0–{r['t_max']:g}", f"{r['f']:.3f}",
-                     *(f"{r[k + '_s']:.3f}" for k in ("micro", "pairs", "rejection-free",
-                                                      "auto")),
-                     f"{r['auto_vs_best_of_micro_rf']:.2f}×"])
+    for r, b in zip(data["side_by_side"], before, strict=True):
+        best = r.get("auto_vs_best_other", r["auto_vs_best_of_micro_rf"])
+        row = [f"{r['rho']:g}, t = 0–{r['t_max']:g}", f"{r['f']:.3f}",
+               *(f"{r[k + '_s']:.3f}" for k in ("micro", "pairs", "rejection-free", "auto")),
+               f"{best:.2f}×"]
+        if b is not None:
+            row += [f"{b['auto_speedup']:.2f}× → {r['auto_speedup']:.2f}×",
+                    f"{b['auto_vs_best_other']:.2f}× → {best:.2f}×"]
+        rows.append(row)
     quick = " (`--quick`: shorter runs)" if data.get("quick") else ""
+    head = ["ρ, time span", "f", "micro", "pairs", "rejection-free", "auto",
+            "auto against the fastest other engine"]
+    if base:
+        head += [f"auto over micro, before (commit {base.get('commit') or '?'}) → now",
+                 "auto against the fastest other, before → now"]
     out = [f"CPU seconds{quick} for {data.get('seeds', 8)} seeds, best of "
            f"{data['repeats']}, N = 1000, K = {data['K']}, T = {data['T']} (f: moves per "
-           "attempted step):", "",
-           _table(["ρ, time span", "f", "micro", "pairs", "rejection-free", "auto",
-                   "auto against the faster of micro and rejection-free"], rows)]
+           "attempted step):", "", _table(head, rows)]
     cm = data.get("cost_model")
     if cm:
         pk = cm["package"]

@@ -33,8 +33,9 @@ MODEL = WellMixed(K=9, T=3)
 TINY = WellMixed(K=4, T=2)
 
 
-def _alternate(current: str, moves: int, steps: int, q: float) -> str:
-    """Switch at every window (the test's choice, not the package's)."""
+def _alternate(current: str | None, f: float, q: float) -> str:
+    """Switch at every window (the test's choice, not the package's; the first window
+    rejection-free)."""
     return "pairs" if current == "rejection-free" else "rejection-free"
 
 
@@ -220,9 +221,9 @@ def _windows(model: WellMixed, monkeypatch, growth: int) -> tuple[int, int]:
     monkeypatch.setattr(stochastic, "_AUTO_GROWTH", growth)
     calls = []
 
-    def stay(engine, moves, steps, q):
+    def stay(engine, f, q):
         calls.append(engine)
-        return engine
+        return engine or "rejection-free"
 
     rng = replicate_rng(5, 0)
     n = stochastic.agents_per_type(200, model.K, 0.3)
@@ -241,3 +242,137 @@ def test_auto_windows_grow_while_the_choice_holds(monkeypatch):
     assert moves > 100 * 256  # a long run: many base lengths of moves
     assert grown <= 6 + moves / (64 * 256)  # the doubling, then windows of 64 base lengths
     assert flat >= moves / (4 * 256)  # at most 4 base lengths a window without growth
+
+
+# --------------------------------------------------------------------------------------
+# the numbers an engine keeps from one of its windows to its next
+# --------------------------------------------------------------------------------------
+def _reuse_crossing_number(window, at_ctl: int):
+    """Wrong: after a window that stopped at its boundary, the number that drew the waiting
+    time across it is handed to the next window again (as a buffer kept one number too
+    far back would), instead of being dropped with the waiting time it drew."""
+    def wrong(*args, **kwargs):
+        window(*args, **kwargs)
+        ctl, numbers = args[at_ctl], args[at_ctl + 2]  # (ctl, xsum, numbers, ...)
+        if ctl[_kernels.STATUS] == _kernels.STOPPED and numbers.pos > 0:
+            numbers.pos -= 1
+    return wrong
+
+
+@pytest.mark.parametrize(("engine", "window", "at_ctl"), [("rejection-free", "_rf_window", 5),
+                                                          ("pairs", "_pairs_window", 6)])
+def test_numbers_kept_across_windows_leave_the_law_unchanged(engine, window, at_ctl,
+                                                             monkeypatch):
+    """run_auto keeps the random numbers an engine drew and did not use for its next window.
+    N = 30, rho = 0.2: auto staying with one engine in windows of about one move
+    (rejection-free) or one candidate (pairs), dozens of windows a run, against the micro
+    engine: x at t = 2, 8 and 20 and the moves up to t = 20, 600 runs each, two-sample z of
+    the means |z| < 3.9 (a correct engine fails one of the four with probability 4e-4).
+    The wrong variant hands the number that drew the crossing waiting time to the next
+    window again: its waits are too long, |z| > 6."""
+    N, rho, R = 30, 0.2, 600
+    monkeypatch.setattr(stochastic, "_AUTO_GROWTH", 1)  # windows that never grow
+    times = np.array([2.0, 8.0, 20.0])
+    rec = np.append(stochastic._steps_of(times, N), int(times[-1] * N))
+    ens = simulate(MODEL, N=N, rho=rho, t_max=times[-1], t_eval=times, replicates=R,
+                   seed=41, engine="micro")
+    micro = np.column_stack([ens.x.values, ens.data["moves"].values])
+    statics = stochastic._Statics(MODEL, N * MODEL.K)
+    n = stochastic.agents_per_type(N, MODEL.K, rho)
+
+    def observed() -> np.ndarray:
+        out = np.zeros((R, 4))
+        windows = 0
+        for i in range(R):
+            rng = replicate_rng(43, i)
+            counts = stochastic.counts_of_city(MODEL, stochastic.random_city(rng, N, MODEL.K,
+                                                                             n, n))
+            calls = []
+
+            def stay(current, f, q, calls=calls):
+                calls.append(current)
+                return engine
+
+            run = stochastic.run_auto(MODEL, counts, rec, rng, 0.25, statics=statics,
+                                      choose=stay, pairs_window=1, rf_window=1)
+            assert run.switches == 0
+            windows += len(calls)
+            out[i, :3] = interface_density(MODEL, run.counts[:-1] / N)
+            out[i, 3] = run.moves
+        assert windows > 20 * R  # many windows: many numbers kept across a boundary
+        return out
+
+    def z(x: np.ndarray) -> np.ndarray:
+        return (x.mean(axis=0) - micro.mean(axis=0)) / np.hypot(
+            x.std(axis=0, ddof=1), micro.std(axis=0, ddof=1)) * np.sqrt(R)
+
+    right = observed()
+    assert np.all(np.abs(z(right)) < 3.9), z(right)
+    monkeypatch.setattr(stochastic, window,
+                        _reuse_crossing_number(getattr(stochastic, window), at_ctl))
+    bad = observed()
+    assert np.abs(z(bad)).max() > 6, z(bad)
+
+
+# --------------------------------------------------------------------------------------
+# counted candidates: after the unjamming, a stretch's candidates are binomial in number
+# --------------------------------------------------------------------------------------
+class _ExpectedCount:
+    """Wrong: a stretch of S steps gets round(q S) candidates, the expected number, instead
+    of a binomial (S, q) number of them (the rest of the generator as it is)."""
+
+    def __init__(self, rng: np.random.Generator) -> None:
+        self.rng = rng
+
+    def binomial(self, n: int, p: float) -> int:
+        return round(n * p)
+
+
+def test_counted_candidates_follow_the_exact_law(exact_law, monkeypatch):
+    """The tiny city (as above), unjammed from the start (threshold 2), auto in pairs
+    windows whose every stretch between records is counted (_AUTO_COUNT_MIN = 1): a
+    binomial number of candidates per stretch, applied by the pairs_candidates kernel. The
+    law of the counts after 8, 16 and 24 steps, chi-square on 4000 runs (a correct engine
+    fails one of the three with probability 3e-4); a stretch given its expected number of
+    candidates (``_ExpectedCount``) is rejected at p < 1e-10 after 8 steps."""
+    N, R = 3, 4000
+    rec = np.array([8, 16, 24], dtype=np.int64)
+    states, where, M = exact_law.chain(TINY, _tiny_start(), exact_law.residence_step)
+    e0 = np.zeros(len(states))
+    e0[0] = 1.0
+    monkeypatch.setattr(stochastic, "_AUTO_COUNT_MIN", 1)
+    statics = stochastic._Statics(TINY, N * TINY.K)
+    counted = []
+    count_stretch = stochastic._count_stretch
+
+    def counting(*args):
+        counted.append(1)
+        return count_stretch(*args)
+
+    monkeypatch.setattr(stochastic, "_count_stretch", counting)
+
+    def pvalues() -> list[float]:
+        runs = np.zeros((R, len(rec), TINY.n_states), dtype=np.int64)
+        for i in range(R):
+            run = stochastic.run_auto(TINY, _tiny_start(), rec, replicate_rng(71, i), 2.0,
+                                      statics=statics, choose=lambda c, f, q: "pairs")
+            runs[i] = run.counts
+        out = []
+        for j, steps in enumerate(rec):
+            p = e0 @ np.linalg.matrix_power(M, int(steps))
+            observed = np.bincount([where[exact_law.key(c)] for c in runs[:, j]],
+                                   minlength=len(states))
+            big = p * R >= 5
+            obs, exp = observed[big], p[big] * R
+            if not big.all():
+                obs, exp = np.append(obs, observed[~big].sum()), np.append(exp, p[~big].sum() * R)
+            out.append(stats.chisquare(obs, exp).pvalue)
+        return out
+
+    assert min(pvalues()) > 1e-4
+    assert len(counted) >= 3 * R  # every stretch was counted
+    monkeypatch.setattr(stochastic, "_count_stretch",
+                        lambda pairs, s, counts, rec_steps, rec_counts, ctl, words, rng, *rest:
+                        count_stretch(pairs, s, counts, rec_steps, rec_counts, ctl, words,
+                                      _ExpectedCount(rng), *rest))
+    assert pvalues()[0] < 1e-10  # (p = 3e-39 after 8 steps; the chain forgets by 24)

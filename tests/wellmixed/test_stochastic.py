@@ -348,49 +348,98 @@ def test_the_digest_sees_a_change_of_one_count():
 
 
 def test_auto_is_the_rejection_free_engine_within_its_first_window():
-    """The first window is rejection-free, 1024 moves long: a run that ends within it
-    draws the very numbers of engine='rejection-free' (the uniforms are one stream,
-    however they are cut into buffers)."""
-    kw = dict(N=40, rho=0.2, t_max=30.0, replicates=3, seed=5, record_every=1.0,
+    """A jammed-like start (rho = 0.05: a move in under 1.2 % of steps, below the
+    break-even) begins rejection-free, its uniforms drawn as engine='rejection-free' draws
+    them: a run that ends within that first window draws the very numbers of
+    engine='rejection-free' (and not those of another engine, pairs)."""
+    kw = dict(N=40, rho=0.05, t_max=30.0, replicates=3, seed=5, record_every=1.0,
               record_counts=True)
     auto = simulate(MODEL, engine="auto", **kw)
     free = simulate(MODEL, engine="rejection-free", **kw)
-    assert 0 < auto.data["moves"].values.max() < 1024
+    assert 0 < auto.data["moves"].values.max() < stochastic._AUTO_RF_WINDOW
     np.testing.assert_array_equal(auto.data["counts"].values, free.data["counts"].values)
     np.testing.assert_array_equal(auto.unjamming_time.values, free.unjamming_time.values)
     assert auto.data.attrs["auto_pairs_time_fraction"] == 0.0
+    pairs = simulate(MODEL, engine="pairs", **kw)
+    assert not np.array_equal(pairs.data["counts"].values, free.data["counts"].values)
+
+
+def _start_rate(model: WellMixed, N: int, rho: float, seed: int, replicate: int
+                ) -> tuple[float, float]:
+    """f and q of replicate ``replicate``'s random start (the city simulate builds)."""
+    rng = replicate_rng(seed, replicate)
+    n = stochastic.agents_per_type(N, model.K, rho)
+    counts = stochastic.counts_of_city(model, stochastic.random_city(rng, N, model.K, n, n))
+    q = 2 * n * (N * model.K - 2 * n) / (N * model.K) ** 2
+    return stochastic.move_rate(stochastic._Statics(model, N * model.K), counts), q
 
 
 def test_auto_switches_and_records_its_choice():
-    """rho = 0.5: about 15 % of attempts move, above auto's break-even (0.28 q = 7 %):
-    after the first window auto runs pairs, and says so."""
-    runs = simulate(MODEL, N=100, rho=0.5, t_max=300, replicates=2, seed=3)
+    """auto's first window follows the choice at the start (f from the counts against
+    AUTO_SWITCH_RATIO q); a city that starts below it and unjams (rho = 0.13, N = 200)
+    changes to pairs on the way, and the result says so."""
+    N, rho, seed = 200, 0.13, 3
+    runs = simulate(MODEL, N=N, rho=rho, t_max=2000, replicates=3, seed=seed)
     attrs = runs.data.attrs
     assert attrs["engine"] == "auto" and "rejection-free while" in attrs["auto_rule"]
     share = runs.data["pairs_time_fraction"].values
-    assert np.all((share > 0.5) & (share < 1.0))
+    switches = runs.data["engine_switches"].values
+    for i in range(3):
+        f, q = _start_rate(MODEL, N, rho, seed, i)
+        first = stochastic.choose_engine(None, f, q)
+        if switches[i] == 0:  # one engine throughout: the one the start called for
+            assert share[i] == (1.0 if first == "pairs" else 0.0)
+        else:
+            assert 0.0 < share[i] < 1.0
+    assert np.any((switches > 0) & (share > 0) & (share < 1))  # a switch did happen
     assert attrs["auto_pairs_time_fraction"] == pytest.approx(share.mean())
     assert attrs["auto_rejection_free_time_fraction"] == pytest.approx(1 - share.mean())
-    assert attrs["auto_engine_switches"] == int(runs.data["engine_switches"].values.sum()) >= 2
+    assert attrs["auto_engine_switches"] == int(switches.sum())
+    moving = simulate(MODEL, N=100, rho=0.5, t_max=300, replicates=2, seed=3)
+    assert moving.data.attrs["auto_pairs_time_fraction"] == 1.0  # f/q near 0.7: pairs
     jammed = simulate(MODEL, N=100, rho=0.05, t_max=300, replicates=2, seed=3)
     assert jammed.data.attrs["auto_pairs_time_fraction"] == 0.0  # jammed: rejection-free
     assert "pairs_time_fraction" not in simulate(MODEL, N=20, rho=0.2, t_max=5,
                                                  engine="micro").data
 
 
+def test_move_rate_is_the_chance_that_a_step_moves():
+    """move_rate against a direct count over all (N K)^2 ordered pairs of residences of a
+    small city: the pairs (agent, vacancy in another patch) whose move the rule allows."""
+    model, N = WellMixed(4, 2), 5
+    rng = replicate_rng(2, 0)
+    occ = stochastic.random_city(rng, N, model.K, 7, 7)
+    counts = stochastic.counts_of_city(model, occ)
+    ps = stochastic.patch_states(model, occ)
+    st = model.states
+    allowed = 0
+    for r1 in range(N * model.K):
+        for r2 in range(N * model.K):
+            c, p1, p2 = occ[r1], r1 // model.K, r2 // model.K
+            if c == 0 or occ[r2] != 0 or p1 == p2:
+                continue
+            other = st.b[ps[p2]] if c == 1 else st.a[ps[p2]]
+            allowed += other < model.T
+    f = stochastic.move_rate(stochastic._Statics(model, N * model.K), counts)
+    assert 0 < allowed < (N * model.K) ** 2
+    assert f == allowed / (N * model.K) ** 2
+
+
 def test_choose_engine_follows_the_break_even_with_hysteresis():
     assert stochastic.AUTO_SWITCH_RATIO == pytest.approx(
         stochastic.AUTO_PAIRS_NS_PER_CANDIDATE / stochastic.AUTO_RF_NS_PER_MOVE)
     choose = stochastic.choose_engine
-    steps, q = 10**6, 0.16
+    q = 0.16
     f_star = stochastic.AUTO_SWITCH_RATIO * q
+    for current in ("pairs", "rejection-free", None):
+        assert choose(current, 0.5 * f_star, q) == "rejection-free"
+        assert choose(current, 2.0 * f_star, q) == "pairs"
     for current in ("pairs", "rejection-free"):
-        assert choose(current, int(0.5 * f_star * steps), steps, q) == "rejection-free"
-        assert choose(current, int(2.0 * f_star * steps), steps, q) == "pairs"
-        assert choose(current, int(f_star * steps), steps, q) == current  # inside the band
-        assert choose(current, 0, 0, q) == current
+        assert choose(current, f_star, q) == current  # inside the band
+    assert choose(None, 1.1 * f_star, q) == "rejection-free"  # the start: as rejection-free
+    assert choose(None, 1.2 * f_star, q) == "pairs"
     # the break-even moves with q: the same f calls for pairs when q is small
-    assert choose("rejection-free", int(f_star * steps), steps, q / 4) == "pairs"
+    assert choose("rejection-free", f_star, q / 4) == "pairs"
 
 
 def test_a_stopped_rejection_free_window_is_the_run_up_to_its_boundary():

@@ -133,6 +133,16 @@ def _close(counts, rec_steps, rec_counts, k, status, S_end, end):
 
 
 @njit(cache=True)
+def _x_of(counts, weights):
+    """sum_s counts[s] w_s, afresh (the kernels keep a running sum only until the unjamming
+    step, the one thing it decides; a call ends with the exact value)."""
+    x = 0.0
+    for s in range(counts.shape[0]):
+        x += counts[s] * weights[s]
+    return x
+
+
+@njit(cache=True)
 def _move_agent(c, p1, p2, ps, counts, leave, arrive, weights):
     """An agent of type c moves from patch p1 to patch p2 (p1 != p2): update the two patch
     states and their counts; return the change of sum_s counts[s] w_s."""
@@ -430,7 +440,8 @@ def rejection_free_advance(u, counts, factor, level_of, members, n_members, same
             k = _record(counts, rec_steps, rec_counts, k, step - 1)
         s_after = minusA[s] if is_A else minusB[s]
         d_after = plusA[d] if is_A else plusB[d]
-        x += weights[s_after] - weights[s] + weights[d_after] - weights[d]
+        if unjam < 0:  # x matters only up to the unjamming step
+            x += weights[s_after] - weights[s] + weights[d_after] - weights[d]
         _change(s, -1, counts, factor, level_of, level_sum, same, tot)
         _change(s_after, 1, counts, factor, level_of, level_sum, same, tot)
         _change(d, -1, counts, factor, level_of, level_sum, same, tot)
@@ -440,7 +451,7 @@ def rejection_free_advance(u, counts, factor, level_of, members, n_members, same
         if unjam < 0 and x < thresholdN:
             unjam = step
     k = _close(counts, rec_steps, rec_counts, k, status, S_end, end)
-    _store(ctl, xsum, step, k, unjam, moves, moves, pos, status, x)
+    _store(ctl, xsum, step, k, unjam, moves, moves, pos, status, _x_of(counts, weights))
 
 
 @njit(cache=True, error_model="numpy")
@@ -544,8 +555,8 @@ def pairs_advance(words, agent_patch, agent_type, vac_patch, ps, counts, accepts
         p2 = vac_patch[v]
         c = agent_type[a]
         move = False
+        s2 = ps[p2]
         if p1 != p2:
-            s2 = ps[p2]
             if pair_tab is None:
                 if d_tab is None:
                     move = accepts[c - 1, s2] != 0
@@ -573,10 +584,104 @@ def pairs_advance(words, agent_patch, agent_type, vac_patch, ps, counts, accepts
             k = _record(counts, rec_steps, rec_counts, k, step - 1)
         accepted += 1
         moves += 1
-        x += _move_agent(c, p1, p2, ps, counts, leave, arrive, weights)
+        s1 = ps[p1]  # (_move_agent, with the destination's state at hand)
+        t1 = leave[c - 1, s1]
+        t2 = arrive[c - 1, s2]
+        ps[p1] = t1
+        ps[p2] = t2
+        counts[s1] -= 1
+        counts[t1] += 1
+        counts[s2] -= 1
+        counts[t2] += 1
         agent_patch[a] = p2
         vac_patch[v] = p1
-        if unjam < 0 and x < thresholdN:
-            unjam = step
+        if unjam < 0:  # x matters only up to the unjamming step
+            x += weights[t1] - weights[s1] + weights[t2] - weights[s2]
+            if x < thresholdN:
+                unjam = step
     k = _close(counts, rec_steps, rec_counts, k, status, S_end, end)
-    _store(ctl, xsum, step, k, unjam, moves, accepted, i, status, x)
+    _store(ctl, xsum, step, k, unjam, moves, accepted, i, status, _x_of(counts, weights))
+
+
+@njit(cache=True, error_model="numpy")
+def pairs_candidates(words, n, agent_patch, agent_type, vac_patch, ps, counts, accepts, leave,
+                     arrive, ctl, o_tab=None, d_tab=None, pair_tab=None):
+    """Apply ``n`` candidates of the pairs engine whose steps the caller has counted: the
+    number of candidates in a stretch of S steps is binomial (S, q), and given that number
+    they are an i.i.d. sequence of uniform (agent, vacancy) pairs (the steps between them
+    matter to nothing inside the stretch: no record, no boundary, and, once the city has
+    unjammed, no unjamming step falls inside it). A candidate consumes one word ``w`` for
+    its pair, redrawn as in :func:`pairs_advance`, and one more only for 0 < p < 1; it moves
+    as there. The words are read from the first; ``ctl[POS]``: the first word not used,
+    ``ctl[MOVES]`` and ``ctl[ACCEPTED]`` count on. Returns the number of candidates applied:
+    fewer than ``n`` when the words ran out (the last one is restarted from its first word
+    after the caller refills)."""
+    n_ag = np.uint64(agent_patch.shape[0])
+    n_vac = np.uint64(vac_patch.shape[0])
+    lim_a = (np.uint64(4294967296) - n_ag) % n_ag
+    lim_v = (np.uint64(4294967296) - n_vac) % n_vac
+    moves = ctl[MOVES]
+    n_words = words.shape[0]
+    i = 0
+    done = 0
+    while done < n:
+        start = i
+        short = False
+        while True:
+            if i >= n_words:
+                short = True
+                break
+            w = words[i]
+            i += 1
+            m1 = (w & _MASK32) * n_ag
+            m2 = (w >> _SHIFT32) * n_vac
+            if (m1 & _MASK32) >= lim_a and (m2 & _MASK32) >= lim_v:
+                break
+        if short:
+            i = start
+            break
+        a = np.int64(m1 >> _SHIFT32)
+        v = np.int64(m2 >> _SHIFT32)
+        p1 = agent_patch[a]
+        p2 = vac_patch[v]
+        c = agent_type[a]
+        s2 = ps[p2]
+        move = False
+        if p1 != p2:
+            if pair_tab is None:
+                if d_tab is None:
+                    move = accepts[c - 1, s2] != 0
+                    p = 0.0
+                elif o_tab is None:
+                    p = d_tab[c - 1, s2]
+                    move = p >= 1.0
+                else:
+                    p = o_tab[c - 1, ps[p1]] * d_tab[c - 1, s2]
+                    move = p >= 1.0
+            else:
+                p = pair_tab[c - 1, ps[p1], s2]
+                move = p >= 1.0
+            if not move and p > 0.0:
+                if i >= n_words:
+                    i = start
+                    break
+                move = np.float64(words[i] >> _SHIFT11) * _TWO_M53 < p
+                i += 1
+        done += 1
+        if move:
+            s1 = ps[p1]
+            t1 = leave[c - 1, s1]
+            t2 = arrive[c - 1, s2]
+            ps[p1] = t1
+            ps[p2] = t2
+            counts[s1] -= 1
+            counts[t1] += 1
+            counts[s2] -= 1
+            counts[t2] += 1
+            agent_patch[a] = p2
+            vac_patch[v] = p1
+            moves += 1
+    ctl[ACCEPTED] += moves - ctl[MOVES]
+    ctl[MOVES] = moves
+    ctl[POS] = i
+    return done

@@ -36,9 +36,9 @@ Four engines simulate this one process exactly:
     Its cost is per such candidate: q per step, a quarter or less of micro's.
 ``engine="auto"`` (the default)
     pairs or rejection-free, window by window, whichever the cost model finds cheaper for
-    the fraction of steps that moved in the window before (:func:`run_auto`): the city
-    changes hands between steps, the waiting time across a window boundary discarded
-    (exact: memoryless).
+    the chance that a step moves at the window's start, computed from the counts
+    (:func:`move_rate`, :func:`run_auto`): the city changes hands between steps, the
+    waiting time across a window boundary discarded (exact: memoryless).
 
 All give the same law of ``n_s(t)`` at every ``N``, finite-N terms included; the
 kernels are checked against the readable versions in
@@ -79,6 +79,7 @@ __all__ = [
     "city_from_counts",
     "counts_of_city",
     "envelope_quantum",
+    "move_rate",
     "random_city",
     "run_auto",
     "simulate",
@@ -102,19 +103,25 @@ _RF_MAX_MOVES = 1 << 18  # moves per call of the rejection-free kernel (progress
 # move that changes the counts, f moves a step, whatever the rejections. Rejection-free
 # is the cheaper while f < (c_p / c_r) q. Measured with benchmarks/bench_engine_auto.py,
 # section 1 (CPU ns, one core, K = 9, T = 3, N = 1000, random cities at rho = 0.1 .. 0.7,
-# t = 0 .. 200; AMD EPYC, 2 cores shared with other work, load average 4), medians over
-# the eight densities, three runs:
-#     c_p = 44.6, 47.3, 46.0   c_r = 157, 174, 164   c_p / c_r = 0.283, 0.272, 0.281
-# Absolute costs move with the load; their ratio, which alone sets the choice, by 4%.
+# t = 0 .. 200; AMD EPYC, 2 cores shared with other work, load average 5 to 6), medians
+# over the eight densities, two runs:
+#     c_p = 31.8, 30.8   c_r = 130, 129   c_p / c_r = 0.244, 0.239
+# Absolute costs move with the load; their ratio, which alone sets the choice, by 2%.
 # A misjudged ratio costs speed only, never exactness.
-AUTO_PAIRS_NS_PER_CANDIDATE = 46.0  # c_p
-AUTO_RF_NS_PER_MOVE = 165.0  # c_r
+AUTO_PAIRS_NS_PER_CANDIDATE = 31.0  # c_p
+AUTO_RF_NS_PER_MOVE = 130.0  # c_r
 #: auto runs rejection-free while the moves per step f < AUTO_SWITCH_RATIO q
 AUTO_SWITCH_RATIO = AUTO_PAIRS_NS_PER_CANDIDATE / AUTO_RF_NS_PER_MOVE
 _AUTO_HYSTERESIS = 0.15  # switch only once f is this far (relative) past the break-even
 _AUTO_PAIRS_WINDOW = 1 << 16  # candidates expected per window of the pairs engine
 _AUTO_RF_WINDOW = 1 << 13  # moves expected per window of the rejection-free engine
 _AUTO_GROWTH = 64  # windows double while the engine stays, up to this many base lengths
+#: pairs windows before the city has unjammed (or between close records): kernel calls of this
+#: many candidates expected
+_AUTO_JAMMED_STRETCH = 1 << 12
+#: pairs windows after it: a stretch between records with this many candidates expected, or
+#: more, is run by counting them (binomial) instead of drawing the steps between them
+_AUTO_COUNT_MIN = 256
 
 
 # ---------------------------------------------------------------------------------
@@ -612,13 +619,16 @@ def run_rejection_free(model: WellMixed, counts: np.ndarray, rec_steps: np.ndarr
 
 def geometric_tables(q: float) -> tuple[np.ndarray, np.ndarray]:
     """``cdf[g] = 1 - (1 - q)^g`` for g = 0 .. L and its guide table (``guide[c]``: the
-    smallest g with ``cdf[g] > c / m``), ``L = m = clip(ceil(16 / q), 64, 8192)``: the
-    pairs kernel's geometric numbers of steps by inversion, without a logarithm."""
+    smallest g with ``cdf[g] > c / m``), ``L = clip(ceil(16 / q), 64, 8192)``, ``m = 4 L``:
+    the pairs kernel's geometric numbers of steps by inversion, without a logarithm. (The
+    guide only says where the search starts: its length changes the speed, never the g
+    found; four cells per table entry leave the search about one comparison.)"""
     if not 0.0 < q < 1.0:
         raise SchellingError(f"the pairs engine needs 0 < q < 1; got q = {q}")
     L = int(min(8192, max(64, math.ceil(16.0 / q))))
     cdf = -np.expm1(np.arange(L + 1) * math.log1p(-q))
-    guide = np.searchsorted(cdf, np.arange(L) / L, side="right").astype(np.int64)
+    m = 4 * L
+    guide = np.searchsorted(cdf, np.arange(m) / m, side="right").astype(np.int64)
     return cdf, guide
 
 
@@ -631,13 +641,24 @@ class _Pairs:
         K = model.K
         NK = occ.shape[0]
         agents = np.flatnonzero(occ)
-        self.agent_patch = (agents // K).astype(np.int64)
+        # int32 patch numbers where they fit: the two tables stay in the nearest cache
+        patch_t = np.int32 if NK // K < 2**31 else np.int64
+        self.agent_patch = (agents // K).astype(patch_t)
         self.agent_type = occ[agents].astype(np.int8)
-        self.vac_patch = (np.flatnonzero(occ == 0) // K).astype(np.int64)
+        self.vac_patch = (np.flatnonzero(occ == 0) // K).astype(patch_t)
         self.ps = patch_states(model, occ)
         #: the probability that one step draws an agent, then a vacancy (constant)
         self.q = agents.size * self.vac_patch.size / (float(NK) * float(NK))
         self.cdf, self.guide = geometric_tables(self.q)
+
+    def candidates(self, s: _Statics, words: np.ndarray, n: int, counts: np.ndarray,
+                   ctl: np.ndarray) -> int:
+        """Apply up to n candidates, their steps counted by the caller
+        (:func:`schelling.wellmixed._kernels.pairs_candidates`); return how many."""
+        return int(_kernels.pairs_candidates(words, n, self.agent_patch, self.agent_type,
+                                             self.vac_patch, self.ps, counts, s.accepts,
+                                             s.leave, s.arrive, ctl, s.o_tab, s.d_tab,
+                                             s.pair_tab))
 
     def advance(self, s: _Statics, words: np.ndarray, counts: np.ndarray, thresholdN: float,
                 rec_steps: np.ndarray, rec_counts: np.ndarray, ctl: np.ndarray,
@@ -652,7 +673,7 @@ class _Pairs:
 def _pairs_words(pairs: _Pairs, ctl: np.ndarray, end: int, chunk: int) -> int:
     """Words for about the candidates a pairs engine meets up to step ``end`` (two each)."""
     ahead = max(0, end - int(ctl[_kernels.STEP]))
-    return int(min(chunk, 2.2 * pairs.q * ahead + 64))
+    return int(min(chunk, 2.05 * pairs.q * ahead + 64))
 
 
 def run_pairs(model: WellMixed, occ: np.ndarray, rec_steps: np.ndarray,
@@ -694,23 +715,34 @@ class _AutoRun(_Run):
 
 def _auto_rule() -> str:
     return (f"rejection-free while the moves per attempted step f < {AUTO_SWITCH_RATIO:.4g} q "
-            f"(q: the probability that a step draws an agent, then a vacancy), pairs above, "
-            f"hysteresis {_AUTO_HYSTERESIS:g}, judged per window (pairs: {_AUTO_PAIRS_WINDOW} "
-            f"candidates expected; rejection-free: {_AUTO_RF_WINDOW} moves expected); first "
-            f"window rejection-free, {_AUTO_RF_WINDOW // 8} moves")
+            f"(f: the chance that a step moves an agent to another patch, from the counts at "
+            f"the start of each window; q: the chance that a step draws an agent, then a "
+            f"vacancy), pairs above, hysteresis {_AUTO_HYSTERESIS:g}; windows of "
+            f"{_AUTO_PAIRS_WINDOW} candidates (pairs) or {_AUTO_RF_WINDOW} moves "
+            f"(rejection-free) expected, doubling while the choice holds, up to "
+            f"{_AUTO_GROWTH} times")
 
 
-def choose_engine(current: str, moves: int, steps: int, q: float) -> str:
-    """The engine for the next window of ``engine="auto"``, from the last window's count of
-    moves (changes of the counts) per attempted step, ``f = moves / steps``: rejection-free
-    below ``AUTO_SWITCH_RATIO q``, pairs above it, with a band of hysteresis around it (the
-    cost model beside the constants; q, the chance that a step draws an agent and then a
-    vacancy, is fixed by the numbers of agents and vacancies). Counts only, never the
-    clock: the same seed gives the same choices, and so the same numbers, on every
-    machine."""
-    if steps <= 0:
-        return current
-    f = moves / steps
+def move_rate(statics: _Statics, counts: np.ndarray) -> float:
+    """f, the chance that the next step moves an agent to another patch, at ``counts``:
+    ``(P_A + P_B) / (N K)^2`` (:mod:`schelling.wellmixed._kernels`, "Rejection-free engine";
+    for a rule with probabilities between 0 and 1, the chance of a move its envelope
+    proposes: what the rejection-free engine pays for). Exact integers up to the division."""
+    o_a, w_a, o_b, w_b = (statics.factor @ counts).tolist()
+    d_a, d_b = (statics.same @ counts).tolist()
+    return (o_a * w_a - d_a + o_b * w_b - d_b) / statics.NK2
+
+
+def choose_engine(current: str | None, f: float, q: float) -> str:
+    """The engine for the next window of ``engine="auto"``, from ``f``, the chance that a step
+    moves an agent to another patch at the window's start (:func:`move_rate`): rejection-free
+    below ``AUTO_SWITCH_RATIO q``, pairs above it (the cost model beside the constants; q,
+    the chance that a step draws an agent and then a vacancy, is fixed by the numbers of
+    agents and vacancies); ``current`` keeps its engine inside a band of hysteresis around
+    the break-even. The start (``current`` None) counts as rejection-free: a random city's
+    first moves are its easiest, so its f soon falls, and a rejection-free window too many
+    costs far less there than a pairs window. Counts only, never the clock: the same seed
+    gives the same choices, and so the same numbers, on every machine."""
     f_star = AUTO_SWITCH_RATIO * q
     if current == "pairs":
         return "rejection-free" if f < f_star * (1 - _AUTO_HYSTERESIS) else "pairs"
@@ -720,28 +752,44 @@ def choose_engine(current: str, moves: int, steps: int, q: float) -> str:
 Handover = Callable[[np.ndarray, int], None]
 
 
+class _Numbers:
+    """Random numbers one engine of :func:`run_auto` drew and has not used yet, kept from
+    one of its windows to its next: unused numbers are independent of everything that
+    happened, so using them later is as exact as drawing fresh ones, and no window pays
+    for numbers it drew and dropped. ``draw(n)``: n fresh numbers."""
+
+    def __init__(self, draw: Callable[[int], np.ndarray], first: int) -> None:
+        self.draw = draw
+        self.size = first  # the size of the next refill
+        self.data = draw(0)
+        self.pos = 0
+
+    def refill(self, pos: int, size: int) -> None:
+        """Keep the numbers from ``pos`` on and append ``size`` fresh ones."""
+        self.data = np.concatenate([self.data[pos:], self.draw(size)])
+        self.pos = 0
+
+
 def run_auto(model: WellMixed, counts: np.ndarray, rec_steps: np.ndarray,
              rng: np.random.Generator, threshold: float, *, statics: _Statics | None = None,
-             choose: Callable[[str, int, int, float], str] = choose_engine,
+             choose: Callable[[str | None, float, float], str] = choose_engine,
              pairs_window: int = _AUTO_PAIRS_WINDOW, rf_window: int = _AUTO_RF_WINDOW,
              handover: Handover | None = None,
              on_steps: Callable[[int], None] | None = None) -> _AutoRun:
     """Run Model A from ``counts`` (modified in place) up to the last of ``rec_steps``,
-    window by window, each window with the engine ``choose(engine, moves, steps, q)`` picks
-    from the window before (the first: rejection-free). The engines run the one Markov
-    chain of the counts (paper section II), so the city may change hands between steps.
+    window by window, each window with the engine ``choose(engine, f, q)`` picks from the
+    chance f that a step moves at the window's start (:func:`move_rate`; the first window:
+    ``choose(None, f, q)``). The engines run the one Markov chain of the counts (paper
+    section II), so the city may change hands between steps.
 
     A pairs window ends at the step ``pairs_window / q`` ahead, on residences laid out from
     the counts (:func:`city_from_counts`: the law of the counts ahead depends on the counts
     alone, not on where in its patch an agent sits, nor on the order of the patches). A
-    rejection-free window ends at the step ``rf_window / f`` ahead (f: moves per step in
-    the window before), or after ``4 rf_window`` moves if that comes first
-    (``rf_window / 8`` moves when there is no f to go by: the first window, or one without
-    a move), just after a move: a stopping time. At a boundary step the waiting time that
-    crosses it is discarded (exact: it is memoryless; :mod:`schelling.wellmixed._kernels`,
-    "Windows"). The next window starts at the step after the last one run, with fresh
-    random numbers (those drawn and not used are dropped: they are independent of
-    everything, so dropping them changes no law).
+    rejection-free window ends at the step ``rf_window / f`` ahead, or after
+    ``2 rf_window`` moves if that comes first, just after a move: a stopping time. At a
+    boundary step the waiting time that crosses it is discarded (exact: it is memoryless;
+    :mod:`schelling.wellmixed._kernels`, "Windows"). Each engine keeps the random numbers
+    it drew and did not use for its next window (:class:`_Numbers`).
 
     While the choice stays the same, each window is twice as long as the one before (up to
     ``_AUTO_GROWTH`` times the base length), so a long run in one regime pays for few calls;
@@ -759,8 +807,10 @@ def run_auto(model: WellMixed, counts: np.ndarray, rec_steps: np.ndarray,
     n_agents = int(counts @ (model.states.a + model.states.b))
     q = n_agents * (NK - n_agents) / (float(NK) * float(NK))
     run = _AutoRun(counts=rec_counts, unjam_step=-1, moves=0, accepted=0, steps=0)
-    engine = "rejection-free"
-    f = 0.0  # moves per step in the window before (none yet)
+    uniforms = _Numbers(rng.random, 1024)  # (as run_rejection_free: short runs draw few)
+    words = _Numbers(rng.bit_generator.random_raw, 0)
+    f = move_rate(s, counts)
+    engine = choose(None, f, q)
     pairs: _Pairs | None = None
     scale = 1  # windows double while the choice holds (fewer calls), up to _AUTO_GROWTH
     while True:
@@ -772,28 +822,23 @@ def run_auto(model: WellMixed, counts: np.ndarray, rec_steps: np.ndarray,
             acc0 = int(ctl[_kernels.ACCEPTED])
             stop = min(S_end, start + math.ceil(scale * pairs_window / q))
             _pairs_window(pairs, s, threshold * N, counts, rec_steps, rec_counts, ctl, xsum,
-                          rng, stop, on_steps)
+                          words, rng, stop, on_steps)
             run.accepted += int(ctl[_kernels.ACCEPTED]) - acc0
             run.pairs_steps += int(ctl[_kernels.STEP]) - start
         else:
             pairs = None
-            if f > 0.0:  # a window of rf_window moves expected, at most 4 rf_window
+            if f > 0.0:  # a window of rf_window moves expected, at most 2 rf_window
                 stop = min(S_end, start + math.ceil(scale * rf_window / f))
-                most = 4 * scale * rf_window
-                expected = min(most, math.ceil(f * (stop - start)))
-            else:  # nothing to go by (the first window, or none moved): a short window
-                stop, most = S_end, max(1, rf_window // 8)
-                expected = 192  # (unknown: start small, as run_rejection_free does)
-            _rf_window(s, threshold * N, counts, rec_steps, rec_counts, ctl, xsum, rng, stop,
-                       most, expected, on_steps)
+                most = 2 * scale * rf_window
+            else:  # no move possible: the kernel ends the run at once
+                stop, most = S_end, 1
+            _rf_window(s, threshold * N, counts, rec_steps, rec_counts, ctl, xsum, uniforms,
+                       stop, most, on_steps)
             run.accepted += int(ctl[_kernels.MOVES]) - moves0
         if ctl[_kernels.STATUS] == _kernels.DONE:
             break
-        steps = int(ctl[_kernels.STEP]) - start
-        moves = int(ctl[_kernels.MOVES]) - moves0
-        if steps > 0:
-            f = moves / steps
-        new = choose(engine, moves, steps, q)
+        f = move_rate(s, counts)
+        new = choose(engine, f, q)
         scale = min(2 * scale, _AUTO_GROWTH) if new == engine else 1
         if new != engine:
             run.switches += 1
@@ -808,37 +853,103 @@ def run_auto(model: WellMixed, counts: np.ndarray, rec_steps: np.ndarray,
 
 def _pairs_window(pairs: _Pairs, s: _Statics, thresholdN: float, counts: np.ndarray,
                   rec_steps: np.ndarray, rec_counts: np.ndarray, ctl: np.ndarray,
-                  xsum: np.ndarray, rng: np.random.Generator, stop: int,
+                  xsum: np.ndarray, words: _Numbers, rng: np.random.Generator, stop: int,
                   on_steps: Callable[[int], None] | None) -> None:
-    """The pairs kernel from ctl[STEP] to ``stop`` (or the end of the run), fresh words."""
-    words = rng.bit_generator.random_raw(_pairs_words(pairs, ctl, stop, _MICRO_CHUNK))
+    """The pairs engine from ctl[STEP] to ``stop`` (or the end of the run), on the words left
+    from its last window and fresh ones as needed. Until the city has unjammed, the pairs
+    kernel, which draws the steps between candidates (the unjamming step is exact to the
+    step), in stretches of ``_AUTO_JAMMED_STRETCH`` candidates expected. After it, each
+    stretch up to the next record with at least ``_AUTO_COUNT_MIN`` candidates expected gets
+    a binomial number of them (the steps are i.i.d. candidates with probability q; numpy's
+    ``Generator.binomial``), applied one word each by
+    :func:`schelling.wellmixed._kernels.pairs_candidates`: exact, and no number is spent on
+    the steps between them (a record closer than that: the pairs kernel, as before the
+    unjamming, for one stretch)."""
+    S_end = int(rec_steps[-1])
+    end = min(stop, S_end)
+    n_rec = rec_steps.shape[0]
+    counted = False
     while True:
+        step, k = int(ctl[_kernels.STEP]), int(ctl[_kernels.REC])
+        seg = min(end, int(rec_steps[k])) if k < n_rec else end
+        if ctl[_kernels.UNJAM] >= 0 and pairs.q * (seg - step) >= _AUTO_COUNT_MIN:
+            _count_stretch(pairs, s, counts, rec_steps, rec_counts, ctl, words, rng, seg,
+                           S_end, on_steps)
+            counted = True
+        else:  # not unjammed yet, or the next record too close: the pairs kernel
+            _pairs_stretch(pairs, s, thresholdN, counts, rec_steps, rec_counts, ctl, xsum,
+                           words, min(end, step + math.ceil(_AUTO_JAMMED_STRETCH / pairs.q)),
+                           on_steps)
+        if ctl[_kernels.STATUS] == _kernels.DONE or int(ctl[_kernels.STEP]) >= end:
+            break
+    if counted:
+        xsum[0] = float(counts @ s.weights)
+
+
+def _pairs_stretch(pairs: _Pairs, s: _Statics, thresholdN: float, counts: np.ndarray,
+                   rec_steps: np.ndarray, rec_counts: np.ndarray, ctl: np.ndarray,
+                   xsum: np.ndarray, words: _Numbers, stop: int,
+                   on_steps: Callable[[int], None] | None) -> None:
+    """The pairs kernel from ctl[STEP] to ``stop`` (the waiting time across it discarded) or
+    the end of the run, from the word ``words.pos`` on (the kernel reads its words from the
+    first: it is handed those not yet used)."""
+    while True:
+        if words.pos >= words.data.size:
+            words.refill(words.pos, _pairs_words(pairs, ctl, stop, _MICRO_CHUNK))
         before = int(ctl[_kernels.STEP])
-        pairs.advance(s, words, counts, thresholdN, rec_steps, rec_counts, ctl, xsum, stop)
+        pairs.advance(s, words.data[words.pos:], counts, thresholdN, rec_steps, rec_counts,
+                      ctl, xsum, stop)
+        words.pos += int(ctl[_kernels.POS])
         if on_steps is not None:
             on_steps(int(ctl[_kernels.STEP]) - before)
         if ctl[_kernels.STATUS] in (_kernels.DONE, _kernels.STOPPED):
             return
-        words = np.concatenate([words[ctl[_kernels.POS]:], rng.bit_generator.random_raw(
-            _pairs_words(pairs, ctl, stop, _MICRO_CHUNK))])
+        words.refill(words.pos, _pairs_words(pairs, ctl, stop, _MICRO_CHUNK))
+
+
+def _count_stretch(pairs: _Pairs, s: _Statics, counts: np.ndarray, rec_steps: np.ndarray,
+                   rec_counts: np.ndarray, ctl: np.ndarray, words: _Numbers,
+                   rng: np.random.Generator, seg: int, S_end: int,
+                   on_steps: Callable[[int], None] | None) -> None:
+    """The steps from ctl[STEP] to ``seg`` (no record inside, the city unjammed): a
+    binomial (steps, q) number of candidates, applied in order; the records due at ``seg``
+    taken after them."""
+    step = int(ctl[_kernels.STEP])
+    n = int(rng.binomial(seg - step, pairs.q))
+    done = 0
+    while done < n:
+        need = n - done + 64
+        if words.data.size - words.pos < need:
+            words.refill(words.pos, need - (words.data.size - words.pos))
+        done += pairs.candidates(s, words.data[words.pos:], n - done, counts, ctl)
+        words.pos += int(ctl[_kernels.POS])
+    ctl[_kernels.STEP] = seg
+    ctl[_kernels.REC] = _kernels._record(counts, rec_steps, rec_counts, int(ctl[_kernels.REC]),
+                                         seg)
+    ctl[_kernels.STATUS] = _kernels.DONE if seg >= S_end else _kernels.STOPPED
+    ctl[_kernels.DISCARDED] = -1
+    if on_steps is not None:
+        on_steps(seg - step)
 
 
 def _rf_window(s: _Statics, thresholdN: float, counts: np.ndarray, rec_steps: np.ndarray,
                rec_counts: np.ndarray, ctl: np.ndarray, xsum: np.ndarray,
-               rng: np.random.Generator, stop: int, most: int, expected: int,
+               uniforms: _Numbers, stop: int, most: int,
                on_steps: Callable[[int], None] | None) -> None:
-    """The rejection-free kernel from ctl[STEP] with fresh uniforms, up to ``stop`` or
-    after ``most`` moves, or to the end of the run (``expected`` moves: about four
-    uniforms each, drawn at first; more as needed)."""
-    size = min(_RF_CHUNK, 5 * expected + 64)
-    u = rng.random(size)
-    ctl[_kernels.POS] = 0
+    """The rejection-free kernel from ctl[STEP], up to ``stop`` or after ``most`` moves, or
+    to the end of the run, on the uniforms left from its last window and fresh ones as
+    needed (refills double, as in :func:`run_rejection_free`)."""
+    ctl[_kernels.POS] = uniforms.pos
     moves0 = int(ctl[_kernels.MOVES])
     while True:
+        if ctl[_kernels.POS] >= uniforms.data.size:
+            uniforms.refill(int(ctl[_kernels.POS]), uniforms.size)
+            uniforms.size = min(2 * uniforms.size, _RF_CHUNK)
+            ctl[_kernels.POS] = 0
         before = int(ctl[_kernels.STEP])
         budget = most - (int(ctl[_kernels.MOVES]) - moves0)
         _kernels.rejection_free_advance(
-            u, counts, s.factor, s.level_of, s.members, s.n_members, s.same,
+            uniforms.data, counts, s.factor, s.level_of, s.members, s.n_members, s.same,
             s.minusA, s.minusB, s.plusA, s.plusB, s.r_o, s.r_d, s.r_pair, s.weights, s.NK2,
             thresholdN, rec_steps, rec_counts, ctl, xsum, min(budget, _RF_MAX_MOVES), stop)
         if on_steps is not None:
@@ -846,10 +957,11 @@ def _rf_window(s: _Statics, thresholdN: float, counts: np.ndarray, rec_steps: np
         status = ctl[_kernels.STATUS]
         if status in (_kernels.DONE, _kernels.STOPPED) \
                 or int(ctl[_kernels.MOVES]) - moves0 >= most:
+            uniforms.pos = int(ctl[_kernels.POS])
             return
         if status == _kernels.NEED_NUMBERS:  # keep the unused numbers, append fresh ones
-            size = min(2 * size, _RF_CHUNK)
-            u = np.concatenate([u[ctl[_kernels.POS]:], rng.random(size)])
+            uniforms.refill(int(ctl[_kernels.POS]), uniforms.size)
+            uniforms.size = min(2 * uniforms.size, _RF_CHUNK)
             ctl[_kernels.POS] = 0
 
 
@@ -899,7 +1011,7 @@ def simulate(
         int, SeedSequence or None (fresh entropy; the seed used is recorded).
     engine
         ``"auto"`` (default: window by window the faster of pairs and rejection-free,
-        chosen from the moves it counts, see :func:`run_auto`), ``"rejection-free"``
+        chosen from the counts, see :func:`run_auto`), ``"rejection-free"``
         (cost per move that changes the city), ``"pairs"`` (the steps that draw an
         agent and then a vacancy, the others skipped) or ``"micro"`` (residences, step
         by step). The same process, exactly; for one seed each engine draws its own
