@@ -350,10 +350,14 @@ def test_the_digest_sees_a_change_of_one_count():
 def test_auto_is_the_rejection_free_engine_within_its_first_window():
     """A jammed-like start (rho = 0.05: a move in under 1.2 % of steps, below the
     break-even) begins rejection-free, its uniforms drawn as engine='rejection-free' draws
-    them: a run that ends within that first window draws the very numbers of
-    engine='rejection-free' (and not those of another engine, pairs)."""
-    kw = dict(N=40, rho=0.05, t_max=30.0, replicates=3, seed=5, record_every=1.0,
-              record_counts=True)
+    them: from the same city (``initial``), a run that ends within that first window draws
+    the very numbers of engine='rejection-free' (and not those of another engine, pairs)."""
+    N = 40
+    n = stochastic.agents_per_type(N, MODEL.K, 0.05)
+    start = stochastic.counts_of_city(MODEL, stochastic.random_city(replicate_rng(1, 0), N,
+                                                                    MODEL.K, n, n))
+    kw = dict(N=N, rho=None, initial=start, t_max=30.0, replicates=3, seed=5,
+              record_every=1.0, record_counts=True)
     auto = simulate(MODEL, engine="auto", **kw)
     free = simulate(MODEL, engine="rejection-free", **kw)
     assert 0 < auto.data["moves"].values.max() < stochastic._AUTO_RF_WINDOW
@@ -366,10 +370,10 @@ def test_auto_is_the_rejection_free_engine_within_its_first_window():
 
 def _start_rate(model: WellMixed, N: int, rho: float, seed: int, replicate: int
                 ) -> tuple[float, float]:
-    """f and q of replicate ``replicate``'s random start (the city simulate builds)."""
+    """f and q of replicate ``replicate``'s random start (the city auto builds)."""
     rng = replicate_rng(seed, replicate)
     n = stochastic.agents_per_type(N, model.K, rho)
-    counts = stochastic.counts_of_city(model, stochastic.random_city(rng, N, model.K, n, n))
+    counts = stochastic.random_counts(model, rng, N, n, n)
     q = 2 * n * (N * model.K - 2 * n) / (N * model.K) ** 2
     return stochastic.move_rate(stochastic._Statics(model, N * model.K), counts), q
 
@@ -401,6 +405,40 @@ def test_auto_switches_and_records_its_choice():
     assert jammed.data.attrs["auto_pairs_time_fraction"] == 0.0  # jammed: rejection-free
     assert "pairs_time_fraction" not in simulate(MODEL, N=20, rho=0.2, t_max=5,
                                                  engine="micro").data
+
+
+def test_random_counts_follow_the_law_of_a_random_city():
+    """engine='auto' draws a random city's counts without its residences
+    (stochastic.random_counts). N = 20 patches of K = 4 (T = 2), 20 A's, 20 B's, 40
+    vacancies, 4000 cities: every one holds all the agents; the mean number of patches in
+    each state against its exact value N C(n_A, a) C(n_B, b) C(V, K-a-b) / C(NK, K),
+    |z| < 4.5 for all 15 states (a correct draw fails one with probability 1e-4). The wrong
+    variant draws each residence's type with fixed chances n / (N K) (with replacement):
+    its cities do not hold the agents they should."""
+    from math import comb
+
+    model, N, n, R = WellMixed(4, 2), 20, 20, 4000
+    NK, V = N * model.K, N * model.K - 2 * n
+    st = model.states
+    exact = np.array([N * comb(n, a) * comb(n, b) * comb(V, model.K - a - b) / comb(NK, model.K)
+                      for a, b in zip(st.a, st.b, strict=True)])
+    draws = np.array([stochastic.random_counts(model, replicate_rng(13, i), N, n, n)
+                      for i in range(R)])
+    np.testing.assert_array_equal(draws @ st.a, n)
+    np.testing.assert_array_equal(draws @ st.b, n)
+    np.testing.assert_array_equal(draws.sum(axis=1), N)
+    sem = draws.std(axis=0, ddof=1) / np.sqrt(R)
+    z = (draws.mean(axis=0) - exact) / np.where(sem > 0, sem, 1.0)
+    assert np.all(np.abs(z) < 4.5), z
+    assert np.ptp(exact) > 20 * sem.max()  # the states differ far beyond the tolerance
+
+    def with_replacement(rng: np.random.Generator) -> np.ndarray:
+        types = rng.choice(3, size=NK, p=[n / NK, n / NK, V / NK])
+        occ = np.where(types == 0, 1, np.where(types == 1, 2, 0)).astype(np.int8)
+        return stochastic.counts_of_city(model, occ)
+
+    wrong = np.array([with_replacement(replicate_rng(13, i)) for i in range(200)])
+    assert np.any(wrong @ st.a != n)
 
 
 def test_move_rate_is_the_chance_that_a_step_moves():
@@ -476,7 +514,10 @@ def test_cli_default_engine_is_auto(capsys):
     assert main(["simulate", "wellmixed", "--N", "30", "--rho", "0.2", "--t-max", "5",
                  "--seed", "2", "--json"]) == 0
     payload = json.loads(capsys.readouterr().out)
-    assert payload["engine"] == "auto" and payload["pairs_time_fraction"] == 0.0
+    f, q = _start_rate(MODEL, 30, 0.2, 2, 0)  # one window (150 steps): the start's choice
+    first = stochastic.choose_engine(None, f, q)
+    assert payload["engine"] == "auto"
+    assert payload["pairs_time_fraction"] == (1.0 if first == "pairs" else 0.0)
     runs = simulate(MODEL, N=30, rho=0.2, t_max=5, seed=2)
     assert payload["x_final"] == [pytest.approx(float(runs.x.values[0, -1]))]
 

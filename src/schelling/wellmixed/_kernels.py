@@ -685,3 +685,54 @@ def pairs_candidates(words, n, agent_patch, agent_type, vac_patch, ps, counts, a
     ctl[MOVES] = moves
     ctl[POS] = i
     return done
+
+
+@njit(cache=True)
+def random_counts(words, N, K, n_A, n_B, index, counts):
+    """The patches per state (into ``counts``, zeros) of a random city, ``n_A`` A's and
+    ``n_B`` B's placed uniformly at random over the ``N K`` residences, without laying out
+    its residences: residence after residence, patch after patch, the type of each is drawn
+    from the agents and vacancies not yet placed, in proportion to their numbers (sequential
+    sampling without replacement: every arrangement equally likely). A residence takes one
+    32-bit half of a word of ``words`` (uint64, low half first), ``r = (u * left) >> 32`` by
+    Lemire's multiply-shift, the next half taken instead while the low product falls below
+    ``(2**32 - left) mod left`` (exactly uniform on the ``left`` residences not yet filled):
+    an A if ``r < A left``, else a B if ``r < A left + B left``, else a vacancy.
+    ``index[a, b]``: the state of a patch with a A's and b B's. Returns the number of words
+    used (a word half used counts as used), or -1 if ``words`` ran out (the caller draws
+    more and calls again)."""
+    n_words = words.shape[0]
+    i = 0
+    half = 0
+    a_left = np.uint64(n_A)
+    b_left = np.uint64(n_B)
+    left = np.uint64(N * K)
+    for _patch in range(N):
+        a = 0
+        b = 0
+        for _ in range(K):
+            while True:
+                if i >= n_words:
+                    return -1
+                if half == 0:
+                    u = words[i] & _MASK32
+                    half = 1
+                else:
+                    u = words[i] >> _SHIFT32
+                    half = 0
+                    i += 1
+                m = u * left
+                low = m & _MASK32
+                # (the threshold is below left: only then worth computing)
+                if low >= left or low >= (np.uint64(4294967296) - left) % left:
+                    break
+            r = m >> _SHIFT32
+            if r < a_left:
+                a += 1
+                a_left -= np.uint64(1)
+            elif r < a_left + b_left:
+                b += 1
+                b_left -= np.uint64(1)
+            left -= np.uint64(1)
+        counts[index[a, b]] += 1
+    return i + half

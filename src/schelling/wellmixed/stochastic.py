@@ -81,6 +81,7 @@ __all__ = [
     "envelope_quantum",
     "move_rate",
     "random_city",
+    "random_counts",
     "run_auto",
     "simulate",
 ]
@@ -380,6 +381,21 @@ def city_from_counts(model: WellMixed, counts: np.ndarray) -> np.ndarray:
     return np.repeat(patch, counts, axis=0).reshape(-1)
 
 
+def random_counts(model: WellMixed, rng: np.random.Generator, N: int, n_A: int, n_B: int
+                  ) -> np.ndarray:
+    """Patches per state of a random city (docs/conventions.md, "Initial city"): the law of
+    ``counts_of_city(model, random_city(rng, N, K, n_A, n_B))``, drawn without laying out
+    the residences (:func:`schelling.wellmixed._kernels.random_counts`: about one 64-bit
+    word per two residences), for the engines that need the counts alone."""
+    counts = np.zeros(model.n_states, dtype=np.int64)
+    index = np.ascontiguousarray(model.states.index, dtype=np.int64)
+    words = rng.bit_generator.random_raw(N * model.K // 2 + 64)
+    while _kernels.random_counts(words, N, model.K, n_A, n_B, index, counts) < 0:
+        counts[:] = 0  # (all but never: a redraw per 2**32 / (N K) halves)
+        words = np.concatenate([words, rng.bit_generator.random_raw(64)])
+    return counts
+
+
 def patch_states(model: WellMixed, occ: np.ndarray) -> np.ndarray:
     """The state number of each patch of the residences ``occ`` (int16, or int32 for
     more than 32767 states)."""
@@ -475,6 +491,7 @@ class _Statics:
         self.index = np.array(st.index, dtype=i64)
         self.weights = np.array(patch_interface_weights(model), dtype=float)
         a, b, v = (np.array(z, dtype=i64) for z in (st.a, st.b, st.v))
+        self.agents = a + b  # agents per patch, by state
         padded = -np.ones((K + 2, K + 2), dtype=i64)
         padded[:K + 1, :K + 1] = st.index
         self.minusA = np.where(a > 0, padded[a - 1, b], -1).astype(i64)
@@ -752,16 +769,19 @@ def choose_engine(current: str | None, f: float, q: float) -> str:
 Handover = Callable[[np.ndarray, int], None]
 
 
+_NO_WORDS = np.zeros(0, dtype=np.uint64)
+
+
 class _Numbers:
     """Random numbers one engine of :func:`run_auto` drew and has not used yet, kept from
     one of its windows to its next: unused numbers are independent of everything that
     happened, so using them later is as exact as drawing fresh ones, and no window pays
     for numbers it drew and dropped. ``draw(n)``: n fresh numbers."""
 
-    def __init__(self, draw: Callable[[int], np.ndarray], first: int) -> None:
+    def __init__(self, draw: Callable[[int], np.ndarray], first: int, next_size: int) -> None:
         self.draw = draw
-        self.size = first  # the size of the next refill
-        self.data = draw(0)
+        self.size = next_size  # the size of the next refill
+        self.data = draw(first) if first else _NO_WORDS
         self.pos = 0
 
     def refill(self, pos: int, size: int) -> None:
@@ -789,7 +809,9 @@ def run_auto(model: WellMixed, counts: np.ndarray, rec_steps: np.ndarray,
     ``2 rf_window`` moves if that comes first, just after a move: a stopping time. At a
     boundary step the waiting time that crosses it is discarded (exact: it is memoryless;
     :mod:`schelling.wellmixed._kernels`, "Windows"). Each engine keeps the random numbers
-    it drew and did not use for its next window (:class:`_Numbers`).
+    it drew and did not use for its next window (:class:`_Numbers`). Once the city has
+    unjammed, a pairs window counts the candidates of each stretch between records instead
+    of drawing the steps between them (:func:`_pairs_window`).
 
     While the choice stays the same, each window is twice as long as the one before (up to
     ``_AUTO_GROWTH`` times the base length), so a long run in one regime pays for few calls;
@@ -804,11 +826,11 @@ def run_auto(model: WellMixed, counts: np.ndarray, rec_steps: np.ndarray,
     ctl, xsum = _new_ctl(counts, s.weights, threshold, N)
     rec_steps = np.ascontiguousarray(rec_steps, dtype=np.int64)
     S_end = int(rec_steps[-1])
-    n_agents = int(counts @ (model.states.a + model.states.b))
+    n_agents = int(counts @ s.agents)
     q = n_agents * (NK - n_agents) / (float(NK) * float(NK))
     run = _AutoRun(counts=rec_counts, unjam_step=-1, moves=0, accepted=0, steps=0)
-    uniforms = _Numbers(rng.random, 1024)  # (as run_rejection_free: short runs draw few)
-    words = _Numbers(rng.bit_generator.random_raw, 0)
+    uniforms = _Numbers(rng.random, 1024, 2048)  # (as run_rejection_free: short runs, few)
+    words = _Numbers(rng.bit_generator.random_raw, 0, 0)  # (drawn once pairs runs)
     f = move_rate(s, counts)
     engine = choose(None, f, q)
     pairs: _Pairs | None = None
@@ -1080,8 +1102,9 @@ def _simulate(model: WellMixed, *, N: int, rho: float | None, t_max: float,
     if engine == "auto":
         data["pairs_time_fraction"] = (("replicate",), pairs_share)
         data["engine_switches"] = (("replicate",), switches)
-        auto = {"auto_pairs_time_fraction": float(pairs_share.mean()),
-                "auto_rejection_free_time_fraction": float(1.0 - pairs_share.mean()),
+        share = float(pairs_share.mean())
+        auto = {"auto_pairs_time_fraction": share,
+                "auto_rejection_free_time_fraction": 1.0 - share,
                 "auto_engine_switches": int(switches.sum()),
                 "auto_rule": _auto_rule()}
     parameters = {"K": K, "T": model.T, "N": N, "rho": rho, "t_max": t_max,
@@ -1122,8 +1145,12 @@ def _run_replicates(model: WellMixed, ids: Sequence[int], *, N: int, counts0: np
                 run = run_engine(model, occ, rec_steps, rng, jam_threshold, statics=statics,
                                  on_steps=on_steps)
             else:
-                counts = (counts0.copy() if counts0 is not None
-                          else counts_of_city(model, random_city(rng, N, K, n_A, n_B)))
+                if counts0 is not None:
+                    counts = counts0.copy()
+                elif engine == "auto":  # the counts alone: no residences to lay out
+                    counts = random_counts(model, rng, N, n_A, n_B)
+                else:
+                    counts = counts_of_city(model, random_city(rng, N, K, n_A, n_B))
                 if engine == "auto":
                     run = run_auto(model, counts, rec_steps, rng, jam_threshold,
                                    statics=statics, on_steps=on_steps)
