@@ -11,7 +11,9 @@
    0.5): N = 1000, t = 0 .. 500 and 0 .. 5000, eight seeds each, the whole simulate() call
    (the random city included). Each engine draws its own numbers, so at rho = 0.08 (where
    a city may or may not unjam by t = 5000, and an unjammed one moves far more) the
-   engines do different amounts of work: the table shows the moves each made. Speed-ups
+   engines do different amounts of work: the table shows the moves each made, and for the
+   seeds where auto ran rejection-free throughout and both cities stayed jammed (fewer than
+   JAMMED_MOVES moves) it compares auto with rejection-free on those seeds alone. Speed-ups
    are ratios of times measured in this run; each time is the best of REPEATS identical
    runs (CPU time of the process: the machine is shared).
 
@@ -47,6 +49,7 @@ from schelling.wellmixed import stochastic as S
 MODEL = WellMixed(K=9, T=3)
 REPEATS = 5
 SRC = Path(__file__).resolve().parent.parent / "src"
+JAMMED_MOVES = 20_000  # moves of a city that stayed jammed (N = 1000, t <= 5000), at most
 SETTINGS = tuple((t, rho) for t in (500.0, 5000.0) for rho in (0.05, 0.08, 0.2, 0.3, 0.5))
 SEEDS = tuple(range(1, 9))
 ENGINES = ("micro", "pairs", "rejection-free", "auto")
@@ -126,19 +129,16 @@ def side_by_side(rho: float, t_max: float, N: int = 1000) -> dict:
     row["auto_speedup"] = row["micro_s"] / row["auto_s"]
     row["auto_vs_best_of_micro_rf"] = min(row["micro_s"], row["rejection-free_s"]) / row["auto_s"]
     row["auto_vs_best_other"] = min(row[f"{e}_s"] for e in ENGINES if e != "auto") / row["auto_s"]
-    # where auto ran rejection-free throughout and drew the city rejection-free drew (the
-    # same moves): the two on the same work, seed by seed
-    same = [i for i, sh in enumerate(pairs_share)
-            if sh == 0.0 and moves_of(row, "auto", i) == moves_of(row, "rejection-free", i)]
-    row["seeds_rf_throughout_same_city"] = len(same)
-    row["auto_vs_rf_same_city"] = (
-        sum(row["rejection-free_s_per_seed"][i] for i in same)
-        / sum(row["auto_s_per_seed"][i] for i in same) if same else None)
+    # where auto ran rejection-free throughout and both cities stayed jammed (each engine
+    # draws its own city: an unjammed one makes ten times the moves and more)
+    jammed = [i for i, sh in enumerate(pairs_share)
+              if sh == 0.0 and max(row["auto_moves_per_seed"][i],
+                                   row["rejection-free_moves_per_seed"][i]) < JAMMED_MOVES]
+    row["seeds_rf_throughout_jammed"] = len(jammed)
+    row["auto_vs_rf_jammed"] = (
+        sum(row["rejection-free_s_per_seed"][i] for i in jammed)
+        / sum(row["auto_s_per_seed"][i] for i in jammed) if jammed else None)
     return row
-
-
-def moves_of(row: dict, engine: str, i: int) -> int:
-    return row[f"{engine}_moves_per_seed"][i]
 
 
 def _child(rho: float, t_max: float) -> None:
@@ -184,11 +184,11 @@ def _print_cost_model(cm: dict) -> None:
 def _print_row(r: dict, before: dict | None) -> None:
     was = (f" {before['auto_speedup']:5.2f}x {before['auto_vs_best_other']:8.2f}x"
            if before else "")
-    if r.get("auto_vs_rf_same_city") is not None:
-        was += (f"  (same city as r-free, {r['seeds_rf_throughout_same_city']} seeds: "
-                f"{r['auto_vs_rf_same_city']:.3f}x"
-                + (f", before {before['auto_vs_rf_same_city']:.3f}x"
-                   if before and before.get("auto_vs_rf_same_city") else "") + ")")
+    if r.get("auto_vs_rf_jammed") is not None:
+        was += (f"  (jammed, r-free throughout, {r['seeds_rf_throughout_jammed']} seeds: "
+                f"{r['auto_vs_rf_jammed']:.3f}x"
+                + (f", before {before['auto_vs_rf_jammed']:.3f}x"
+                   if before and before.get("auto_vs_rf_jammed") else "") + ")")
     print(f"   {r['rho']:5.2f} {'0 .. ' + format(r['t_max'], 'g'):>11} {r['f']:7.4f} "
           f"{r['micro_s']:8.4f} {r['pairs_s']:8.4f} {r['rejection-free_s']:8.4f} "
           f"{r['auto_s']:8.4f} {r['pairs_speedup']:5.2f}x {r['rf_speedup']:6.2f}x "

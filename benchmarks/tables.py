@@ -188,15 +188,20 @@ def engines_table(root: Path) -> str:
                *(f"{r[k + '_s']:.3f}" for k in ("micro", "pairs", "rejection-free", "auto")),
                f"{best:.2f}×"]
         if b is not None:
+            jammed = (f"{b['auto_vs_rf_jammed']:.2f}× → {r['auto_vs_rf_jammed']:.2f}× "
+                      f"({r['seeds_rf_throughout_jammed']})"
+                      if r.get("auto_vs_rf_jammed") and b.get("auto_vs_rf_jammed") else "–")
             row += [f"{b['auto_speedup']:.2f}× → {r['auto_speedup']:.2f}×",
-                    f"{b['auto_vs_best_other']:.2f}× → {best:.2f}×"]
+                    f"{b['auto_vs_best_other']:.2f}× → {best:.2f}×", jammed]
         rows.append(row)
     quick = " (`--quick`: shorter runs)" if data.get("quick") else ""
     head = ["ρ, time span", "f", "micro", "pairs", "rejection-free", "auto",
             "auto against the fastest other engine"]
     if base:
         head += [f"auto over micro, before (commit {base.get('commit') or '?'}) → now",
-                 "auto against the fastest other, before → now"]
+                 "auto against the fastest other, before → now",
+                 "auto against rejection-free where it ran throughout and both stayed "
+                 "jammed, before → now (seeds)"]
     out = [f"CPU seconds{quick} for {data.get('seeds', 8)} seeds, best of "
            f"{data['repeats']}, N = 1000, K = {data['K']}, T = {data['T']} (f: moves per "
            "attempted step):", "", _table(head, rows)]
