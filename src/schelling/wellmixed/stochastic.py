@@ -123,6 +123,8 @@ _AUTO_JAMMED_STRETCH = 1 << 12
 #: pairs windows after it: a stretch between records with this many candidates expected, or
 #: more, is run by counting them (binomial) instead of drawing the steps between them
 _AUTO_COUNT_MIN = 256
+#: ... and a stretch holds this many candidates expected at most (its words: 8 bytes each)
+_AUTO_COUNT_MAX = 1 << 18
 
 
 # ---------------------------------------------------------------------------------
@@ -881,9 +883,10 @@ def _pairs_window(pairs: _Pairs, s: _Statics, thresholdN: float, counts: np.ndar
     from its last window and fresh ones as needed. Until the city has unjammed, the pairs
     kernel, which draws the steps between candidates (the unjamming step is exact to the
     step), in stretches of ``_AUTO_JAMMED_STRETCH`` candidates expected. After it, each
-    stretch up to the next record with at least ``_AUTO_COUNT_MIN`` candidates expected gets
-    a binomial number of them (the steps are i.i.d. candidates with probability q; numpy's
-    ``Generator.binomial``), applied one word each by
+    stretch up to the next record (at most ``_AUTO_COUNT_MAX`` candidates expected) with at
+    least ``_AUTO_COUNT_MIN`` candidates expected gets a binomial number of them (the steps
+    are i.i.d. candidates with probability q; numpy's ``Generator.binomial``), applied one
+    word each by
     :func:`schelling.wellmixed._kernels.pairs_candidates`: exact, and no number is spent on
     the steps between them (a record closer than that: the pairs kernel, as before the
     unjamming, for one stretch)."""
@@ -894,6 +897,7 @@ def _pairs_window(pairs: _Pairs, s: _Statics, thresholdN: float, counts: np.ndar
     while True:
         step, k = int(ctl[_kernels.STEP]), int(ctl[_kernels.REC])
         seg = min(end, int(rec_steps[k])) if k < n_rec else end
+        seg = min(seg, step + math.ceil(_AUTO_COUNT_MAX / pairs.q))  # (bounded memory)
         if ctl[_kernels.UNJAM] >= 0 and pairs.q * (seg - step) >= _AUTO_COUNT_MIN:
             _count_stretch(pairs, s, counts, rec_steps, rec_counts, ctl, words, rng, seg,
                            S_end, on_steps)
