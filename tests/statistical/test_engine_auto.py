@@ -376,3 +376,33 @@ def test_counted_candidates_follow_the_exact_law(exact_law, monkeypatch):
                         count_stretch(pairs, s, counts, rec_steps, rec_counts, ctl, words,
                                       _ExpectedCount(rng), *rest))
     assert pvalues()[0] < 1e-10  # (p = 3e-39 after 8 steps; the chain forgets by 24)
+
+
+def test_default_auto_with_counted_stretches_matches_the_micro_engine(monkeypatch):
+    """The default engine (its own choice, windows and counted stretches) against the micro
+    engine at N = 100, rho = 0.3, 300 runs each: x at t = 100, 200, 400, 700 and 1000, the
+    moves up to t = 1000 and the unjamming time, two-sample z of the means |z| < 4 (a
+    correct engine fails one of the seven with probability 4e-4). The runs unjam near
+    t = 60 and count the candidates of most stretches after it (checked)."""
+    N, rho, R = 100, 0.3, 300
+    t = np.array([100.0, 200.0, 400.0, 700.0, 1000.0])
+    counted = []
+    count_stretch = stochastic._count_stretch
+
+    def counting(*args):
+        counted.append(1)
+        return count_stretch(*args)
+
+    monkeypatch.setattr(stochastic, "_count_stretch", counting)
+
+    def observed(engine: str) -> np.ndarray:
+        ens = simulate(MODEL, N=N, rho=rho, t_max=t[-1], t_eval=t, replicates=R, seed=81,
+                       engine=engine)
+        assert np.all(np.isfinite(ens.unjamming_times))
+        return np.column_stack([ens.x.values, ens.moves, ens.unjamming_times])
+
+    micro, auto = observed("micro"), observed("auto")
+    assert len(counted) >= 3 * R  # most stretches after the unjamming were counted
+    z = (auto.mean(axis=0) - micro.mean(axis=0)) / np.hypot(
+        auto.std(axis=0, ddof=1), micro.std(axis=0, ddof=1)) * np.sqrt(R)
+    assert np.all(np.abs(z) < 4), z

@@ -888,8 +888,8 @@ def _pairs_window(pairs: _Pairs, s: _Statics, thresholdN: float, counts: np.ndar
     are i.i.d. candidates with probability q; numpy's ``Generator.binomial``), applied one
     word each by
     :func:`schelling.wellmixed._kernels.pairs_candidates`: exact, and no number is spent on
-    the steps between them (a record closer than that: the pairs kernel, as before the
-    unjamming, for one stretch)."""
+    the steps between them (a record closer than that: the pairs kernel up to it, or, where
+    the records come that close one after the other, through them for one stretch)."""
     S_end = int(rec_steps[-1])
     end = min(stop, S_end)
     n_rec = rec_steps.shape[0]
@@ -898,14 +898,19 @@ def _pairs_window(pairs: _Pairs, s: _Statics, thresholdN: float, counts: np.ndar
         step, k = int(ctl[_kernels.STEP]), int(ctl[_kernels.REC])
         seg = min(end, int(rec_steps[k])) if k < n_rec else end
         seg = min(seg, step + math.ceil(_AUTO_COUNT_MAX / pairs.q))  # (bounded memory)
-        if ctl[_kernels.UNJAM] >= 0 and pairs.q * (seg - step) >= _AUTO_COUNT_MIN:
+        ahead = min(end, step + math.ceil(_AUTO_JAMMED_STRETCH / pairs.q))
+        if ctl[_kernels.UNJAM] < 0:  # the pairs kernel: the unjamming step exact
+            _pairs_stretch(pairs, s, thresholdN, counts, rec_steps, rec_counts, ctl, xsum,
+                           words, ahead, on_steps)
+        elif pairs.q * (seg - step) >= _AUTO_COUNT_MIN:
             _count_stretch(pairs, s, counts, rec_steps, rec_counts, ctl, words, rng, seg,
                            S_end, on_steps)
             counted = True
-        else:  # not unjammed yet, or the next record too close: the pairs kernel
+        else:  # the next record too close: the pairs kernel to it, or through dense records
+            after = min(end, int(rec_steps[k + 1])) if k + 1 < n_rec else end
+            dense = pairs.q * (after - seg) < _AUTO_COUNT_MIN
             _pairs_stretch(pairs, s, thresholdN, counts, rec_steps, rec_counts, ctl, xsum,
-                           words, min(end, step + math.ceil(_AUTO_JAMMED_STRETCH / pairs.q)),
-                           on_steps)
+                           words, max(seg, ahead) if dense else seg, on_steps)
         if ctl[_kernels.STATUS] == _kernels.DONE or int(ctl[_kernels.STEP]) >= end:
             break
     if counted:
