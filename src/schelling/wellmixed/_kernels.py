@@ -1,4 +1,4 @@
-"""numba kernels of the two exact engines of Model A (private: see ``stochastic.py``).
+"""numba kernels of the exact engines of Model A (private: see ``stochastic.py``).
 
 Both kernels are fed pre-drawn random numbers, so that the slow pure-Python
 versions in :mod:`schelling.wellmixed.reference` can be fed the very same numbers
@@ -60,6 +60,11 @@ accepted (micro: accepted attempts incl. moves inside one patch), pos (next unus
 number), status, discarded (rejection-free: the step of the move whose waiting time
 crossed ``stop``, see below; -1 if none)]``; ``xsum`` (float64, length 1) holds
 ``sum_s counts[s] w_s``.
+
+Two more serve ``engine="auto"`` alone: :func:`pairs_candidates` applies a number of pairs
+candidates the caller has counted (binomial, for a stretch of steps after the unjamming), one
+word each, and :func:`random_counts` draws the counts of a random city without laying out
+its residences.
 
 Windows (``engine="auto"``): the rejection-free kernel may be given a ``stop`` step
 before the end of the run. A waiting time that would carry the next move past ``stop``
