@@ -24,6 +24,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
+from schelling import rules
 from schelling.seeds import replicate_rng
 from schelling.wellmixed import WellMixed, _kernels, meanfield, stochastic
 from schelling.wellmixed.observables import interface_density
@@ -378,12 +379,18 @@ def test_counted_candidates_follow_the_exact_law(exact_law, monkeypatch):
     assert pvalues()[0] < 1e-10  # (p = 3e-39 after 8 steps; the chain forgets by 24)
 
 
-def test_default_auto_with_counted_stretches_matches_the_micro_engine(monkeypatch):
+@pytest.mark.parametrize(("model", "threshold", "seed"), [
+    (MODEL, 0.25, 81),
+    (WellMixed(9, rule=rules.logit(0.3), phi=0.4), 0.4, 91)], ids=["paper", "logit-phi0.4"])
+def test_default_auto_with_counted_stretches_matches_the_micro_engine(model, threshold, seed,
+                                                                      monkeypatch):
     """The default engine (its own choice, windows and counted stretches) against the micro
     engine at N = 100, rho = 0.3, 300 runs each: x at t = 100, 200, 400, 700 and 1000, the
     moves up to t = 1000 and the unjamming time, two-sample z of the means |z| < 4 (a
-    correct engine fails one of the seven with probability 4e-4). The runs unjam near
-    t = 60 and count the candidates of most stretches after it (checked)."""
+    correct engine fails one of the seven with probability 4e-4); the paper's rule, and a
+    rule with probabilities between 0 and 1 (logit, a fraction 0.4 of A's: one more word
+    per candidate that may move). The runs unjam early and count the candidates of most
+    stretches after it (checked)."""
     N, rho, R = 100, 0.3, 300
     t = np.array([100.0, 200.0, 400.0, 700.0, 1000.0])
     counted = []
@@ -396,8 +403,8 @@ def test_default_auto_with_counted_stretches_matches_the_micro_engine(monkeypatc
     monkeypatch.setattr(stochastic, "_count_stretch", counting)
 
     def observed(engine: str) -> np.ndarray:
-        ens = simulate(MODEL, N=N, rho=rho, t_max=t[-1], t_eval=t, replicates=R, seed=81,
-                       engine=engine)
+        ens = simulate(model, N=N, rho=rho, t_max=t[-1], t_eval=t, replicates=R, seed=seed,
+                       engine=engine, jam_threshold=threshold)
         assert np.all(np.isfinite(ens.unjamming_times))
         return np.column_stack([ens.x.values, ens.moves, ens.unjamming_times])
 
