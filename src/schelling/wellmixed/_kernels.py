@@ -1,4 +1,4 @@
-"""numba kernels of the two exact engines of Model A (private: see ``stochastic.py``).
+"""numba kernels of the exact engines of Model A (private: see ``stochastic.py``).
 
 Both kernels are fed pre-drawn random numbers, so that the slow pure-Python
 versions in :mod:`schelling.wellmixed.reference` can be fed the very same numbers
@@ -60,6 +60,11 @@ accepted (micro: accepted attempts incl. moves inside one patch), pos (next unus
 number), status, discarded (rejection-free: the step of the move whose waiting time
 crossed ``stop``, see below; -1 if none)]``; ``xsum`` (float64, length 1) holds
 ``sum_s counts[s] w_s``.
+
+Two more serve ``engine="auto"`` alone: :func:`pairs_candidates` applies a number of pairs
+candidates the caller has counted (binomial, for a stretch of steps after the unjamming), one
+word each, and :func:`random_counts` draws the counts of a random city without laying out
+its residences.
 
 Windows (``engine="auto"``): the rejection-free kernel may be given a ``stop`` step
 before the end of the run. A waiting time that would carry the next move past ``stop``
@@ -130,6 +135,16 @@ def _close(counts, rec_steps, rec_counts, k, status, S_end, end):
     if status == STOPPED:
         return _record(counts, rec_steps, rec_counts, k, end)
     return k
+
+
+@njit(cache=True)
+def _x_of(counts, weights):
+    """sum_s counts[s] w_s, afresh (the kernels keep a running sum only until the unjamming
+    step, the one thing it decides; a call ends with the exact value)."""
+    x = 0.0
+    for s in range(counts.shape[0]):
+        x += counts[s] * weights[s]
+    return x
 
 
 @njit(cache=True)
@@ -430,7 +445,8 @@ def rejection_free_advance(u, counts, factor, level_of, members, n_members, same
             k = _record(counts, rec_steps, rec_counts, k, step - 1)
         s_after = minusA[s] if is_A else minusB[s]
         d_after = plusA[d] if is_A else plusB[d]
-        x += weights[s_after] - weights[s] + weights[d_after] - weights[d]
+        if unjam < 0:  # x matters only up to the unjamming step
+            x += weights[s_after] - weights[s] + weights[d_after] - weights[d]
         _change(s, -1, counts, factor, level_of, level_sum, same, tot)
         _change(s_after, 1, counts, factor, level_of, level_sum, same, tot)
         _change(d, -1, counts, factor, level_of, level_sum, same, tot)
@@ -440,7 +456,7 @@ def rejection_free_advance(u, counts, factor, level_of, members, n_members, same
         if unjam < 0 and x < thresholdN:
             unjam = step
     k = _close(counts, rec_steps, rec_counts, k, status, S_end, end)
-    _store(ctl, xsum, step, k, unjam, moves, moves, pos, status, x)
+    _store(ctl, xsum, step, k, unjam, moves, moves, pos, status, _x_of(counts, weights))
 
 
 @njit(cache=True, error_model="numpy")
@@ -544,8 +560,8 @@ def pairs_advance(words, agent_patch, agent_type, vac_patch, ps, counts, accepts
         p2 = vac_patch[v]
         c = agent_type[a]
         move = False
+        s2 = ps[p2]
         if p1 != p2:
-            s2 = ps[p2]
             if pair_tab is None:
                 if d_tab is None:
                     move = accepts[c - 1, s2] != 0
@@ -573,10 +589,155 @@ def pairs_advance(words, agent_patch, agent_type, vac_patch, ps, counts, accepts
             k = _record(counts, rec_steps, rec_counts, k, step - 1)
         accepted += 1
         moves += 1
-        x += _move_agent(c, p1, p2, ps, counts, leave, arrive, weights)
+        s1 = ps[p1]  # (_move_agent, with the destination's state at hand)
+        t1 = leave[c - 1, s1]
+        t2 = arrive[c - 1, s2]
+        ps[p1] = t1
+        ps[p2] = t2
+        counts[s1] -= 1
+        counts[t1] += 1
+        counts[s2] -= 1
+        counts[t2] += 1
         agent_patch[a] = p2
         vac_patch[v] = p1
-        if unjam < 0 and x < thresholdN:
-            unjam = step
+        if unjam < 0:  # x matters only up to the unjamming step
+            x += weights[t1] - weights[s1] + weights[t2] - weights[s2]
+            if x < thresholdN:
+                unjam = step
     k = _close(counts, rec_steps, rec_counts, k, status, S_end, end)
-    _store(ctl, xsum, step, k, unjam, moves, accepted, i, status, x)
+    _store(ctl, xsum, step, k, unjam, moves, accepted, i, status, _x_of(counts, weights))
+
+
+@njit(cache=True, error_model="numpy")
+def pairs_candidates(words, n, agent_patch, agent_type, vac_patch, ps, counts, accepts, leave,
+                     arrive, ctl, o_tab=None, d_tab=None, pair_tab=None):
+    """Apply ``n`` candidates of the pairs engine whose steps the caller has counted: the
+    number of candidates in a stretch of S steps is binomial (S, q), and given that number
+    they are an i.i.d. sequence of uniform (agent, vacancy) pairs (the steps between them
+    matter to nothing inside the stretch: no record, no boundary, and, once the city has
+    unjammed, no unjamming step falls inside it). A candidate consumes one word ``w`` for
+    its pair, redrawn as in :func:`pairs_advance`, and one more only for 0 < p < 1; it moves
+    as there. The words are read from the first; ``ctl[POS]``: the first word not used,
+    ``ctl[MOVES]`` and ``ctl[ACCEPTED]`` count on. Returns the number of candidates applied:
+    fewer than ``n`` when the words ran out (the last one is restarted from its first word
+    after the caller refills)."""
+    n_ag = np.uint64(agent_patch.shape[0])
+    n_vac = np.uint64(vac_patch.shape[0])
+    lim_a = (np.uint64(4294967296) - n_ag) % n_ag
+    lim_v = (np.uint64(4294967296) - n_vac) % n_vac
+    moves = ctl[MOVES]
+    n_words = words.shape[0]
+    i = 0
+    done = 0
+    while done < n:
+        start = i
+        short = False
+        while True:
+            if i >= n_words:
+                short = True
+                break
+            w = words[i]
+            i += 1
+            m1 = (w & _MASK32) * n_ag
+            m2 = (w >> _SHIFT32) * n_vac
+            if (m1 & _MASK32) >= lim_a and (m2 & _MASK32) >= lim_v:
+                break
+        if short:
+            i = start
+            break
+        a = np.int64(m1 >> _SHIFT32)
+        v = np.int64(m2 >> _SHIFT32)
+        p1 = agent_patch[a]
+        p2 = vac_patch[v]
+        c = agent_type[a]
+        s2 = ps[p2]
+        move = False
+        if p1 != p2:
+            if pair_tab is None:
+                if d_tab is None:
+                    move = accepts[c - 1, s2] != 0
+                    p = 0.0
+                elif o_tab is None:
+                    p = d_tab[c - 1, s2]
+                    move = p >= 1.0
+                else:
+                    p = o_tab[c - 1, ps[p1]] * d_tab[c - 1, s2]
+                    move = p >= 1.0
+            else:
+                p = pair_tab[c - 1, ps[p1], s2]
+                move = p >= 1.0
+            if not move and p > 0.0:
+                if i >= n_words:
+                    i = start
+                    break
+                move = np.float64(words[i] >> _SHIFT11) * _TWO_M53 < p
+                i += 1
+        done += 1
+        if move:
+            s1 = ps[p1]
+            t1 = leave[c - 1, s1]
+            t2 = arrive[c - 1, s2]
+            ps[p1] = t1
+            ps[p2] = t2
+            counts[s1] -= 1
+            counts[t1] += 1
+            counts[s2] -= 1
+            counts[t2] += 1
+            agent_patch[a] = p2
+            vac_patch[v] = p1
+            moves += 1
+    ctl[ACCEPTED] += moves - ctl[MOVES]
+    ctl[MOVES] = moves
+    ctl[POS] = i
+    return done
+
+
+@njit(cache=True)
+def random_counts(words, N, K, n_A, n_B, index, counts):
+    """The patches per state (into ``counts``, zeros) of a random city, ``n_A`` A's and
+    ``n_B`` B's placed uniformly at random over the ``N K`` residences, without laying out
+    its residences: residence after residence, patch after patch, the type of each is drawn
+    from the agents and vacancies not yet placed, in proportion to their numbers (sequential
+    sampling without replacement: every arrangement equally likely). A residence takes one
+    32-bit half of a word of ``words`` (uint64, low half first), ``r = (u * left) >> 32`` by
+    Lemire's multiply-shift, the next half taken instead while the low product falls below
+    ``(2**32 - left) mod left`` (exactly uniform on the ``left`` residences not yet filled):
+    an A if ``r < A left``, else a B if ``r < A left + B left``, else a vacancy.
+    ``index[a, b]``: the state of a patch with a A's and b B's. Returns the number of words
+    used (a word half used counts as used), or -1 if ``words`` ran out (the caller draws
+    more and calls again)."""
+    n_words = words.shape[0]
+    i = 0
+    half = 0
+    a_left = np.uint64(n_A)
+    b_left = np.uint64(n_B)
+    left = np.uint64(N * K)
+    for _patch in range(N):
+        a = 0
+        b = 0
+        for _ in range(K):
+            while True:
+                if i >= n_words:
+                    return -1
+                if half == 0:
+                    u = words[i] & _MASK32
+                    half = 1
+                else:
+                    u = words[i] >> _SHIFT32
+                    half = 0
+                    i += 1
+                m = u * left
+                low = m & _MASK32
+                # (the threshold is below left: only then worth computing)
+                if low >= left or low >= (np.uint64(4294967296) - left) % left:
+                    break
+            r = m >> _SHIFT32
+            if r < a_left:
+                a += 1
+                a_left -= np.uint64(1)
+            elif r < a_left + b_left:
+                b += 1
+                b_left -= np.uint64(1)
+            left -= np.uint64(1)
+        counts[index[a, b]] += 1
+    return i + half
