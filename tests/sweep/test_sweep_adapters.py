@@ -45,7 +45,12 @@ def test_wellmixed_simulate_matches_the_model_with_the_task_seed(tmp_path):
                   replicates=2, seed=3).table
     assert len(table) == 4 and table["seed"].nunique() == 4
     row = table.iloc[3]
-    ens = WellMixed(9, 3).simulate(N=40, rho=0.3, t_max=4.0, replicates=1, seed=int(row["seed"]))
+    from schelling.sweep.tasks import get_kind
+
+    engine = get_kind("wellmixed.simulate").params["engine"].default  # the kind's, pinned
+    assert engine == "rejection-free"
+    ens = WellMixed(9, 3).simulate(N=40, rho=0.3, t_max=4.0, replicates=1,
+                                   seed=int(row["seed"]), engine=engine)
     assert row["x_final"] == float(ens.to_xarray()["x"].values[0, -1])
 
 

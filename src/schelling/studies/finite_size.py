@@ -33,8 +33,6 @@ TIMES: tuple[float, ...] = (2000.0, 5000.0)
 SEED = 2012
 #: Every city is drawn by this engine (each engine draws its own cities from one seed).
 ENGINE = "rejection-free"
-#: The x below which a city has unjammed.
-UNJAMMED_BELOW = 0.25
 DATA = Path("docs") / "data" / "finite-size.json"
 #: Rows of at most this many cities are shown as counts, not fractions.
 COUNT_ROWS = 25
