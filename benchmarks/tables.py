@@ -421,7 +421,9 @@ def _commands_table(root: Path, name: str) -> str:
             cells += [secs(r["baseline_wall_median_s"]), secs(r["baseline_cpu_median_s"]),
                       f"{r['speedup_wall']:.2f}×"]
         rows.append(cells)
-    return (f"Median of {data['repeats']} fresh processes:\n\n" + _table(head, rows) + "\n\n"
+    runs = "One fresh process" if data["repeats"] == 1 else \
+        f"Median of {data['repeats']} fresh processes"
+    return (f"{runs}:\n\n" + _table(head, rows) + "\n\n"
             + machine_line(data) + "\n")
 
 

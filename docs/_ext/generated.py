@@ -62,6 +62,8 @@ SOURCES: dict[str, str] = {
     "finite-cities.below": "schelling.studies.finite_cities_tables:below_region",
     "finite-cities.at-rho-c": "schelling.studies.finite_cities_tables:at_rho_c_region",
     "going-further.finite-size": "schelling.studies.finite_size:page_table",
+    "conventions.converged": "schelling.studies.euler_step:converged_text",
+    "conventions.euler": "schelling.studies.euler_step:page_table",
     "lattice.jamming-setups": "schelling.studies.lattice_jamming:setups_table",
     "report.summary": "schelling.report.pages:summary_table",
     "sweep.kinds": "schelling.studies.kinds:page_table",
