@@ -185,10 +185,6 @@ OVERLAP = [
                  id="K12-TA5-TB3-phi0.6", marks=pytest.mark.slow),
     pytest.param(lambda: WellMixed(15, 7), (15, 7), 1e-8, id="K15-T7-edge",
                  marks=pytest.mark.slow),
-    pytest.param(lambda: WellMixed(30, 10), (30, 10), 1e-8, id="K30-T10",
-                 marks=pytest.mark.slow),
-    pytest.param(lambda: WellMixed(30, 14), (30, 14), 1e-7, id="K30-T14-edge",
-                 marks=pytest.mark.slow),
 ]
 
 
@@ -215,6 +211,31 @@ def test_stiff_and_dormand_prince_brackets_overlap(make, key, tol):
     assert _brackets_overlap(make(), key, tol, "stiff")
 
 
+def _dopri_points() -> dict[tuple[int, int], dict]:
+    """The (K, T) diagram Dormand-Prince found at 1e-6 (0.2.0's shipped one, kept as test
+    data)."""
+    import json
+    from pathlib import Path
+
+    path = Path(__file__).parents[1] / "data" / "phase-diagram-K30-tol1e-6-dopri.jsonl"
+    return {(p["K"], p["T"]): p for p in map(json.loads, path.read_text().splitlines())}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("T", [10, 14])
+def test_stiff_at_K30_lies_inside_dormand_princes_bracket(T):
+    """At K = 30 a live Dormand-Prince search near rho_c takes minutes; the stiff search (to
+    1e-8, from a start 1e-6 outside Dormand-Prince's 1e-6 bracket) must land inside that
+    bracket, the edge T = (K - 2)/2 = 14 included."""
+    dp = _dopri_points()[(30, T)]
+    assert dp["method"] == "adaptive"
+    lo_dp, hi_dp = dp["bracket"]
+    jp = jamming_point(WellMixed(30, T), tol=1e-8, method="stiff", eigen=False,
+                       progress=False, bracket=(lo_dp - 1e-6, hi_dp + 1e-6))
+    lo, hi = jp.bracket
+    assert 0 < hi - lo <= 1e-8 and lo_dp <= lo < hi <= hi_dp
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("make, key, tol", [OVERLAP[0], OVERLAP[3]])
 def test_rodas4_and_dormand_prince_brackets_overlap(make, key, tol):
@@ -227,11 +248,8 @@ def test_the_stored_diagram_agrees_with_dormand_prince_at_1e6():
     tests/data/phase-diagram-K30-tol1e-6-dopri.jsonl): the same (K, T) have a transition, and
     every 1e-9 bracket lies inside the corresponding 1e-6 one. Each point records its
     tolerance, integrator and version."""
-    import json
-    from pathlib import Path
 
-    path = Path(__file__).parents[1] / "data" / "phase-diagram-K30-tol1e-6-dopri.jsonl"
-    coarse = {(p["K"], p["T"]): p for p in map(json.loads, path.read_text().splitlines())}
+    coarse = _dopri_points()
     fine = stored_points()
     assert sorted((p["K"], p["T"]) for p in fine) == sorted(coarse)
     assert len(fine) == sum(K // 2 for K in range(3, 31))
