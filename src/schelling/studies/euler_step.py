@@ -16,6 +16,8 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from .conventions_tables import _times_ten
+
 #: The Euler steps of the table.
 STEPS: tuple[float, ...] = (0.1, 0.05, 0.02, 0.01)
 TOL = 1e-9
@@ -23,7 +25,6 @@ K, T = 9, 3
 #: A start bracket rho_c + (lo, hi) * dt for the Euler searches (checked by two runs).
 START = (6e-5, 9.5e-5)
 DATA = Path("docs") / "data" / "euler-step.json"
-_SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
 
 
 def one_step(dt: float | None, rho_c: float | None = None) -> dict[str, Any]:
@@ -65,9 +66,7 @@ def markdown(result: Mapping[str, Any]) -> str:
     for row in result["euler"]:
         slope = (row["rho_c"] - rho_c) / row["dt"]
         slopes.append(slope)
-        mantissa, exponent = f"{slope:.3e}".split("e")
-        lines.append(f"| {row['dt']:g} | {row['rho_c']:.10f} | {mantissa} × 10"
-                     f"{str(int(exponent)).translate(_SUPERSCRIPT)} |")
+        lines.append(f"| {row['dt']:g} | {row['rho_c']:.10f} | {_times_ten(slope, 3)} |")
     lines += ["", f"(ρ_c(dt) − ρ_c)/dt runs from {min(slopes) * 1e5:.3f} to "
                   f"{max(slopes) * 1e5:.3f} × 10⁻⁵ over the steps; dt = 0.01 gives "
                   f"{next(r['rho_c'] for r in result['euler'] if r['dt'] == 0.01):.7f}."]

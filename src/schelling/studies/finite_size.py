@@ -56,27 +56,17 @@ def compute(*, quick: bool = False, out: str | Path | None = None,
             workers: int | None = None, progress: bool | None = None) -> dict[str, Any]:
     """Run (or resume, from the sweep folders under ``out``) every row and return the
     summary: per row each city's unjamming time (None if it did not unjam) and fate."""
-    import tempfile
-
     from .. import __version__
-    from ..errors import SchellingError
-    from ..sweep import load_table, run
+    from . import _run_specs
 
+    result = _run_specs("finite-size", grid(quick), out, workers, progress)
     rows = []
-    with tempfile.TemporaryDirectory(prefix="schelling-finite-size-") as tmp:
-        root = Path(out) if out is not None else Path(tmp)
-        for spec in grid(quick):
-            folder = root / spec.name
-            status = run(spec, folder, workers=workers, progress=progress)
-            if status.failed:
-                raise SchellingError(f"{status.failed} cities of the sweep in {folder} failed; "
-                                     "see `schelling sweep status` there")
-            table = load_table(folder).sort_values("replicate")
-            tau = table["unjamming_time"].to_numpy(dtype=float)
-            rows.append({"N": int(spec.fixed["N"]), "runs": int(spec.replicates),
-                         "unjamming_time": [float(t) if math.isfinite(t) else None
-                                            for t in tau],
-                         "fate": [str(f) for f in table["fate"]]})
+    for table in result.tables.values():
+        table = table.sort_values("replicate")
+        tau = table["unjamming_time"].to_numpy(dtype=float)
+        rows.append({"N": int(table["N"].iloc[0]), "runs": len(table),
+                     "unjamming_time": [float(t) if math.isfinite(t) else None for t in tau],
+                     "fate": [str(f) for f in table["fate"]]})
     return {"provenance": {"model": "wellmixed.unjamming", "K": K, "T": T, "rho": RHO,
                            "t_max": T_MAX, "seed": SEED, "engine": ENGINE,
                            "schelling_version": __version__,
